@@ -30,3 +30,10 @@ if [ "$(cat .venv/semreg/installed 2>/dev/null)" != "$want" ]; then
     -r requirements.txt -r requirements-dev.txt -c .venv/semreg/constraints.txt
   echo "$want" > .venv/semreg/installed
 fi
+
+# One folder serves as QGIS_PLUGINPATH for qgis_process and, through a .pth file, makes the
+# plugin importable as `semantic_registration` in the venv (tests, bench, scripts).
+mkdir -p .semreg/plugins
+ln -sfn "$(pwd)" .semreg/plugins/semantic_registration
+site=$(.venv/bin/python -c 'import sysconfig; print(sysconfig.get_paths()["purelib"])')
+echo "$(pwd)/.semreg/plugins" > "$site/semantic_registration.pth"

@@ -1,0 +1,20 @@
+# make demo   set up the machine, generate the demo scene, run the pipeline headless
+# make test   set up the machine, run the test suite
+# make bench  set up the machine, run the benchmarks (minutes; prints figures)
+SHELL := /bin/bash
+PY := .venv/bin/python
+export QT_QPA_PLATFORM := offscreen
+
+.PHONY: setup demo test bench
+
+setup:
+	@bash scripts/setup.sh
+
+demo: setup
+	@bash scripts/demo.sh
+
+test: setup
+	@$(PY) -m pytest
+
+bench: setup
+	@for b in bench/bench_*.py; do echo "== $$b"; $(PY) $$b || exit 1; done

@@ -1,0 +1,144 @@
+"""Least-squares transform from point pairs, conditioned around a local origin.
+
+Map coordinates run into the millions; squaring them in normal equations loses digits, so the
+fit works on coordinates relative to the pairs' centroids and converts back at the end.
+Models: `affine` (6 parameters), `similarity` (4), `translation` (2).
+"""
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from .errors import EstimationError
+from .transform import Affine
+
+MODELS = {"affine": 3, "similarity": 2, "translation": 1}  # minimum pairs for each
+PARAM_NAMES = {"affine": ["a", "b", "c", "d", "e", "f"],
+               "similarity": ["s_cos", "s_sin", "e", "f"],
+               "translation": ["e", "f"]}
+
+
+@dataclass
+class Fit:
+    transform: Affine
+    model: str
+    origin_src: tuple
+    origin_dst: tuple
+    residuals: np.ndarray            # (n, 2): transformed src − dst
+    sigma0: float                    # a-posteriori standard deviation of unit weight (m)
+    std_errors: dict                 # parameter name → standard error
+    condition: float                 # condition number of the conditioned design
+    warnings: list = field(default_factory=list)
+
+    def stats(self):
+        return residual_stats(self.residuals)
+
+
+def residual_stats(res):
+    """RMSE in x, y and 2D, mean, median and max 2D error of (n, 2) residuals."""
+    res = np.asarray(res, dtype=float).reshape(-1, 2)
+    if len(res) == 0:
+        return {"n": 0}
+    d = np.hypot(res[:, 0], res[:, 1])
+    return {"n": int(len(res)), "rmse_x": float(np.sqrt(np.mean(res[:, 0] ** 2))),
+            "rmse_y": float(np.sqrt(np.mean(res[:, 1] ** 2))),
+            "rmse_2d": float(np.sqrt(np.mean(d ** 2))), "mean_2d": float(d.mean()),
+            "median_2d": float(np.median(d)), "max_2d": float(d.max())}
+
+
+def _design(xs, model):
+    """Design matrix for stacked observations [X1..Xn, Y1..Yn] in centred coordinates."""
+    n = len(xs)
+    x, y = xs[:, 0], xs[:, 1]
+    one, zero = np.ones(n), np.zeros(n)
+    if model == "affine":
+        top = np.column_stack([x, y, zero, zero, one, zero])
+        bottom = np.column_stack([zero, zero, x, y, zero, one])
+    elif model == "similarity":
+        top = np.column_stack([x, -y, one, zero])
+        bottom = np.column_stack([y, x, zero, one])
+    else:
+        top = np.column_stack([one, zero])
+        bottom = np.column_stack([zero, one])
+    return np.vstack([top, bottom])
+
+
+def _to_affine(p, model):
+    if model == "affine":
+        return Affine(*p)
+    if model == "similarity":
+        return Affine(p[0], -p[1], p[1], p[0], p[2], p[3])
+    return Affine(1.0, 0.0, 0.0, 1.0, p[0], p[1])
+
+
+def fit_transform(src, dst, model="affine"):
+    """Fit dst ≈ T(src); raises EstimationError when the pairs cannot determine the model."""
+    if model not in MODELS:
+        raise EstimationError(f"unknown model {model!r}; use one of {', '.join(MODELS)}")
+    src = np.asarray(src, dtype=float).reshape(-1, 2)
+    dst = np.asarray(dst, dtype=float).reshape(-1, 2)
+    n, need = len(src), MODELS[model]
+    if n < need:
+        raise EstimationError(f"{n} point pairs cannot determine a {model} transform "
+                              f"(at least {need} needed); add control points or matches")
+    o_s, o_d = src.mean(axis=0), dst.mean(axis=0)
+    xs, xd = src - o_s, dst - o_d
+    spread = _spread_ratio(xs)
+    if model != "translation" and spread < 1e-3:
+        raise EstimationError(f"the {n} point pairs are (nearly) collinear; a {model} transform "
+                              "needs points spread in two directions — add points off the line "
+                              "or fit a translation only")
+    A = _design(xs, model)
+    obs = np.concatenate([xd[:, 0], xd[:, 1]])
+    p, *_ = np.linalg.lstsq(A, obs, rcond=None)
+    local = _to_affine(p, model)
+    # back to absolute coordinates: X = A·(x − o_s) + t + o_d
+    e = local.e + o_d[0] - (local.a * o_s[0] + local.b * o_s[1])
+    f = local.f + o_d[1] - (local.c * o_s[0] + local.d * o_s[1])
+    transform = Affine(local.a, local.b, local.c, local.d, e, f)
+    resid = np.column_stack(transform.apply(src[:, 0], src[:, 1])) - dst
+    dof = 2 * n - A.shape[1]
+    sigma0 = float(np.sqrt(np.sum(resid ** 2) / dof)) if dof > 0 else float("nan")
+    cov = np.linalg.pinv(A.T @ A) * (sigma0 ** 2 if dof > 0 else np.nan)
+    std = dict(zip(PARAM_NAMES[model], np.sqrt(np.abs(np.diag(cov))).tolist()))
+    cond = float(np.linalg.cond(A / np.maximum(np.abs(A).max(axis=0), 1e-12)))
+    fit = Fit(transform, model, tuple(o_s), tuple(o_d), resid, sigma0, std, cond)
+    fit.warnings = _warnings(n, need, spread, cond, dof)
+    return fit
+
+
+def _spread_ratio(centred):
+    """Smaller over larger singular value of centred points: 0 for collinear, 1 for a disc."""
+    if len(centred) < 2:
+        return 0.0
+    s = np.linalg.svd(centred, compute_uv=False)
+    return float(s[-1] / s[0]) if s[0] > 0 else 0.0
+
+
+def _warnings(n, need, spread, cond, dof):
+    out = []
+    if dof <= 0:
+        out.append(f"only {n} pairs: the fit is exact and has no redundancy, so no accuracy "
+                   "can be estimated; add pairs")
+    elif n < 4 * need:
+        out.append(f"only {n} pairs: accuracy figures are weak; {4 * need} or more are advised")
+    if spread < 0.15:
+        out.append(f"pairs are poorly spread (spread ratio {spread:.2f}; 1 is even): the "
+                   "transform is weak across the main direction of the points")
+    if cond > 1e6:
+        out.append(f"the fit is ill-conditioned (condition number {cond:.2g})")
+    return out
+
+
+def leave_one_out(src, dst, model="affine"):
+    """For each pair, its residual under a transform fitted on all the others ((n, 2))."""
+    src = np.asarray(src, dtype=float).reshape(-1, 2)
+    dst = np.asarray(dst, dtype=float).reshape(-1, 2)
+    out = np.full((len(src), 2), np.nan)
+    for i in range(len(src)):
+        keep = np.arange(len(src)) != i
+        try:
+            t = fit_transform(src[keep], dst[keep], model).transform
+        except EstimationError:
+            continue
+        out[i] = np.array(t.apply(src[i, 0], src[i, 1])) - dst[i]
+    return out

@@ -1,0 +1,96 @@
+"""Stage 4: drop wrong matches — semantic constraint, prior, then RANSAC on the transform.
+
+Order matters: the cheap, certain tests come first, so RANSAC sees fewer outliers.
+- `semantic`: the two ends carry different classes (the paper's constraint);
+- `poor_class`: a class marked as a poor anchor (long lines), when asked;
+- `prior`: the ends are farther apart than the point cloud's error can be (DESIGN.md);
+- `ransac`: off the consensus transform by more than the threshold.
+"""
+from collections import Counter
+from dataclasses import dataclass
+
+import cv2
+import numpy as np
+
+from .classes import BY_ID, CLASSES
+from .errors import EstimationError
+from .estimate import MODELS, fit_transform
+
+POOR_ANCHORS = tuple(c.id for c in CLASSES if not c.anchor)
+
+
+@dataclass
+class FilterResult:
+    kept: np.ndarray          # bool (n,)
+    reason: list              # per match: "" when kept
+    residual: np.ndarray      # distance to the consensus transform (map units), nan if none
+    transform: object         # core.transform.Affine fitted on the kept matches, or None
+    counts: dict
+
+
+def filter_matches(m, *, semantic=True, drop_classes=(), max_offset=None, threshold=0.1,
+                   model="affine", confidence=0.999, max_iters=10000, seed=0):
+    """Classify every match as kept or rejected with its reason."""
+    n = len(m)
+    reason = np.array([""] * n, dtype=object)
+    if semantic:
+        reason[(m.src_class != m.dst_class) & (reason == "")] = "semantic"
+    if drop_classes:
+        poor = np.isin(m.src_class, drop_classes) | np.isin(m.dst_class, drop_classes)
+        reason[poor & (reason == "")] = "poor_class"
+    if max_offset is not None:
+        far = np.hypot(*(m.dst - m.src).T) > max_offset
+        reason[far & (reason == "")] = "prior"
+    alive = np.flatnonzero(reason == "")
+    residual = np.full(n, np.nan)
+    transform = None
+    if len(alive) >= MODELS[model]:
+        inlier = _ransac(m.src[alive], m.dst[alive], model, threshold, confidence, max_iters,
+                         seed)
+        reason[alive[~inlier]] = "ransac"
+        kept_idx = alive[inlier]
+        if len(kept_idx) >= MODELS[model]:
+            transform = fit_transform(m.src[kept_idx], m.dst[kept_idx], model).transform
+            pred = np.column_stack(transform.apply(m.src[:, 0], m.src[:, 1]))
+            residual = np.hypot(*(pred - m.dst).T)
+    else:
+        reason[alive] = "ransac"
+    kept = reason == ""
+    return FilterResult(kept, reason.tolist(), residual, transform, _counts(m, kept, reason))
+
+
+def _ransac(src, dst, model, threshold, confidence, max_iters, seed):
+    """Inlier mask of a robust fit, in coordinates centred on the source centroid."""
+    o = src.mean(axis=0)
+    s = (src - o).astype(np.float64)
+    d = (dst - o).astype(np.float64)
+    if model == "translation":
+        shift = np.median(d - s, axis=0)
+        return np.hypot(*(s + shift - d).T) <= threshold
+    cv2.setRNGSeed(seed)
+    estimate = cv2.estimateAffine2D if model == "affine" else cv2.estimateAffinePartial2D
+    mat, mask = estimate(s, d, method=cv2.RANSAC, ransacReprojThreshold=threshold,
+                         maxIters=max_iters, confidence=confidence, refineIters=10)
+    if mat is None:
+        return np.zeros(len(src), bool)
+    return mask.ravel().astype(bool)
+
+
+def _counts(m, kept, reason):
+    by_reason = Counter(r for r in reason if r)
+    classes = Counter(int(c) for c in m.dst_class[kept])
+    return {"total": int(len(m)), "kept": int(kept.sum()), "rejected": int((~kept).sum()),
+            "by_reason": dict(by_reason),
+            "kept_by_class": {BY_ID[c].name if c in BY_ID else str(c): v
+                              for c, v in sorted(classes.items())}}
+
+
+def require_matches(result, minimum):
+    """Raise a clear error when too few matches survived to estimate a transform."""
+    if result.counts["kept"] < minimum:
+        c = result.counts
+        raise EstimationError(
+            f"only {c['kept']} of {c['total']} matches survived filtering (rejected: "
+            f"{c['by_reason']}); at least {minimum} are needed. Try a larger RANSAC threshold "
+            "or prior offset, turn off the poor-class filter, match the original rasters, or "
+            "add control points by hand")

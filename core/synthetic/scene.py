@@ -1,0 +1,156 @@
+"""One call that writes a whole synthetic scene with its truth to a folder.
+
+Files (names fixed, so tests, the demo and the bench find them):
+  markings_truth.gpkg      marking polygons with their class (the vector truth)
+  ortho.tif                UAV RGB orthophoto
+  pointcloud.laz           MLS drive, misaligned by a known affine (+ optional drift)
+  truth_transform.json     the affine that maps the point cloud back onto the ortho
+  control_points.gpkg      marking corners in both systems (DESIGN.md schema), + .points
+  scene.json               parameters, file list and the misalignment, for the record
+"""
+import json
+import math
+import os
+from dataclasses import asdict, dataclass
+
+import numpy as np
+from shapely.geometry import Point
+
+from ..atomic import atomic_path
+from ..classes import BY_ID
+from ..controlpoints import ControlPoint, write_gpkg, write_points_file
+from ..progress import NO_PROGRESS
+from ..raster_io import crs_wkt as to_wkt
+from ..transform import Affine, write_transform_json
+from ..vector_io import write_layer
+from .layout import make_layout
+from .lidar import simulate_drive
+from .ortho import render_ortho
+
+FILES = {"markings": "markings_truth.gpkg", "ortho": "ortho.tif", "pointcloud": "pointcloud.laz",
+         "truth": "truth_transform.json", "control_points": "control_points.gpkg",
+         "points": "control_points.points", "scene": "scene.json"}
+
+
+@dataclass
+class SceneParams:
+    seed: int = 0
+    length: float = 80.0            # metres of main road
+    cell: float = 0.02              # ortho GSD, metres
+    crs: str = "EPSG:3826"          # TWD97 / TM2 zone 121, as in the paper
+    origin: tuple = (250000.0, 2650000.0)
+    density: float = 4000.0         # MLS points per m² beside the vehicle
+    shift_max: float = 1.0          # metres
+    rotation_max: float = 2.0       # degrees
+    scale_max_ppm: float = 3000.0   # a few per mille
+    drift_per_100m: tuple = (0.0, 0.0)
+    n_control: int = 15
+    picking_noise: float = 0.005    # metres, standard deviation per axis and end
+
+    @classmethod
+    def test(cls, seed=0, **kw):
+        """A unit-test scene: seconds to make, a few hundred thousand points."""
+        return cls(**{"seed": seed, "length": 40.0, "cell": 0.04, "density": 300.0, **kw})
+
+
+def misalignment(params, center):
+    """The POS error drawn from the seed: true (ortho) coordinates → point-cloud coordinates."""
+    rng = np.random.default_rng([params.seed, 1])
+    heading = rng.uniform(0, 2 * math.pi)
+    shift = params.shift_max * rng.uniform(0.5, 1.0)
+    return Affine.similarity(1.0 + rng.uniform(-1, 1) * params.scale_max_ppm * 1e-6,
+                             rng.uniform(-1, 1) * params.rotation_max,
+                             shift * math.cos(heading), shift * math.sin(heading), about=center)
+
+
+def generate_scene(folder, params=None, progress=NO_PROGRESS):
+    """Write every file of a scene into `folder`; returns {key: path} (keys of FILES)."""
+    params = params or SceneParams()
+    os.makedirs(folder, exist_ok=True)
+    paths = {k: os.path.join(folder, v) for k, v in FILES.items()}
+    wkt = to_wkt(params.crs)
+    layout = make_layout(params.seed, params.length, tuple(params.origin))
+    x0, y0, x1, y1 = layout.bounds
+    mis = misalignment(params, ((x0 + x1) / 2, (y0 + y1) / 2))
+    truth = mis.inverse()
+
+    progress.step(0.0)
+    _write_markings(paths["markings"], layout, wkt)
+    render_ortho(layout, paths["ortho"], params.cell, wkt, params.seed, progress.sub(0.02, 0.4))
+    drive = simulate_drive(layout, paths["pointcloud"], mis, wkt, params.density, params.seed,
+                           progress.sub(0.4, 0.97), drift=params.drift_per_100m)
+    points = control_points(layout, mis, params)
+    write_gpkg(paths["control_points"], points, wkt)
+    write_points_file(paths["points"], points, wkt)
+    write_transform_json(paths["truth"], truth, params.crs, source="synthetic scene truth",
+                         seed=params.seed, drift_per_100m=list(params.drift_per_100m))
+    _write_json(paths["scene"], {"params": asdict(params), "files": FILES,
+                                 "misalignment": mis.to_dict(params.crs),
+                                 "pointcloud": drive})
+    progress.set(1.0)
+    return paths
+
+
+def _write_markings(path, layout, wkt):
+    fields = [("class_id", int), ("class_name", str), ("wear", float), ("paint", str)]
+    feats = ((m.geometry, {"class_id": m.class_id, "class_name": BY_ID[m.class_id].name,
+                           "wear": m.wear, "paint": m.color}) for m in layout.markings)
+    write_layer(path, "markings", "Polygon", fields, feats, wkt)
+
+
+def _write_json(path, doc):
+    with atomic_path(path) as tmp:
+        with open(tmp, "w", encoding="utf-8") as fh:
+            json.dump(doc, fh, indent=2, default=float)
+
+
+def control_points(layout, mis, params):
+    """Well-defined marking corners, spread over the scene, visible in the ortho.
+
+    Both ends carry independent picking noise, as a person clicking them would add.
+    """
+    rng = np.random.default_rng([params.seed, 2])
+    cand = _corner_candidates(layout)
+    chosen = _spread(cand, params.n_control, rng)
+    noise = params.picking_noise
+    points = []
+    for i, (x, y) in enumerate(chosen):
+        sx, sy = mis.apply(x, y)
+        points.append(ControlPoint(
+            f"GCP{i + 1:02d}", float(sx + rng.normal(0, noise)), float(sy + rng.normal(0, noise)),
+            float(x + rng.normal(0, noise)), float(y + rng.normal(0, noise)), True,
+            "check" if i % 3 == 2 else "control", "manual"))
+    return points
+
+
+def _corner_candidates(layout):
+    """Sharp convex corners of good-anchor markings that no car or tree hides in the ortho."""
+    x0, y0, x1, y1 = layout.bounds
+    hidden = [c.footprint().buffer(0.5) for c in layout.ortho_cars]
+    hidden += [Point(t.x, t.y).buffer(t.crown_r + 0.3) for t in layout.trees]
+    out = []
+    for m in layout.markings:
+        if not BY_ID[m.class_id].anchor or m.wear > 0.3:
+            continue
+        for poly in getattr(m.geometry, "geoms", [m.geometry]):
+            ring = np.asarray(poly.exterior.coords)[:-1]
+            for k in range(len(ring)):
+                p, a, b = ring[k], ring[k - 1], ring[(k + 1) % len(ring)]
+                u, v = a - p, b - p
+                cosang = u @ v / (np.linalg.norm(u) * np.linalg.norm(v) + 1e-12)
+                inside = x0 + 1 < p[0] < x1 - 1 and y0 + 1 < p[1] < y1 - 1
+                if cosang > -0.3 and inside and not any(h.contains(Point(p)) for h in hidden):
+                    out.append(p)
+    return np.array(out)
+
+
+def _spread(cand, n, rng):
+    """Farthest-point sampling: n candidates that cover the scene evenly."""
+    if len(cand) <= n:
+        return cand
+    picked = [int(rng.integers(len(cand)))]
+    dist = np.linalg.norm(cand - cand[picked[0]], axis=1)
+    for _ in range(n - 1):
+        picked.append(int(np.argmax(dist)))
+        dist = np.minimum(dist, np.linalg.norm(cand - cand[picked[-1]], axis=1))
+    return cand[picked]

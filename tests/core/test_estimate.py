@@ -1,0 +1,66 @@
+import numpy as np
+import pytest
+
+from semantic_registration.core.errors import EstimationError
+from semantic_registration.core.estimate import fit_transform, leave_one_out
+from semantic_registration.core.transform import Affine
+
+TRUE = Affine(1.0021, -0.0349, 0.0351, 0.9985, -91000.4, 8700.9)  # absolute, TWD97-sized
+
+
+def _pairs(n=30, noise=0.0, seed=0):
+    rng = np.random.default_rng(seed)
+    src = np.column_stack([rng.uniform(250000, 250100, n), rng.uniform(2650000, 2650060, n)])
+    dst = np.column_stack(TRUE.apply(src[:, 0], src[:, 1])) + rng.normal(0, noise, (n, 2))
+    return src, dst
+
+
+def test_affine_exact_in_million_metre_coordinates():
+    src, dst = _pairs()
+    fit = fit_transform(src, dst)
+    x, y = fit.transform.apply(src[:, 0], src[:, 1])
+    assert np.abs(x - dst[:, 0]).max() < 1e-6 and np.abs(y - dst[:, 1]).max() < 1e-6
+    assert fit.stats()["rmse_2d"] < 1e-6
+
+
+def test_noise_level_and_standard_errors_are_estimated():
+    src, dst = _pairs(n=200, noise=0.01, seed=1)
+    fit = fit_transform(src, dst)
+    assert fit.sigma0 == pytest.approx(0.01, rel=0.15)
+    assert 0 < fit.std_errors["e"] < 0.01 and set(fit.std_errors) == set("abcdef")
+
+
+def test_similarity_and_translation_models():
+    t = Affine.similarity(1.001, 1.5, 0.7, -0.3, about=(250050, 2650030))
+    rng = np.random.default_rng(2)
+    src = np.column_stack([rng.uniform(250000, 250100, 20), rng.uniform(2650000, 2650060, 20)])
+    dst = np.column_stack(t.apply(src[:, 0], src[:, 1]))
+    sim = fit_transform(src, dst, "similarity").transform
+    assert sim.a == pytest.approx(t.a, abs=1e-9) and sim.b == pytest.approx(t.b, abs=1e-9)
+    assert np.abs(np.column_stack(sim.apply(src[:, 0], src[:, 1])) - dst).max() < 1e-6
+    shift = fit_transform(src, src + [0.5, -0.25], "translation").transform
+    assert (shift.e, shift.f) == pytest.approx((0.5, -0.25))
+
+
+def test_collinear_points_are_refused_with_advice():
+    src = np.column_stack([np.linspace(0, 100, 10) + 250000, np.full(10, 2650000.0)])
+    with pytest.raises(EstimationError, match="collinear"):
+        fit_transform(src, src + 1.0)
+
+
+def test_too_few_pairs_names_the_count():
+    src, dst = _pairs(n=2)
+    with pytest.raises(EstimationError, match="2 point pairs cannot determine a affine"):
+        fit_transform(src, dst)
+
+
+def test_weak_geometry_is_warned():
+    src, dst = _pairs(n=4)
+    assert any("only 4 pairs" in w for w in fit_transform(src, dst).warnings)
+
+
+def test_leave_one_out_flags_the_blunder():
+    src, dst = _pairs(n=12, noise=0.005, seed=3)
+    dst[5] += [0.5, 0.0]
+    loo = np.hypot(*leave_one_out(src, dst).T)
+    assert int(np.argmax(loo)) == 5 and loo[5] > 0.4
