@@ -14,7 +14,7 @@ demo: setup
 	@bash scripts/demo.sh
 
 test: setup
-	@$(PY) -m pytest
+	@.venv/bin/pytest
 
 bench: setup
 	@for b in bench/bench_*.py; do echo "== $$b"; $(PY) $$b || exit 1; done

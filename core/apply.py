@@ -85,3 +85,40 @@ def pdal_matrix(transform):
     t = transform
     return " ".join(f"{v:.12g}" for v in (t.a, t.b, 0, t.e, t.c, t.d, 0, t.f, 0, 0, 1, 0,
                                           0, 0, 0, 1))
+
+
+POINT_CLOUD_EXT = (".las", ".laz")
+RASTER_EXT = (".tif", ".tiff", ".vrt", ".img", ".jp2")
+VECTOR_EXT = (".gpkg", ".shp", ".geojson", ".json", ".fgb")
+
+
+def registered_name(path, folder, suffix):
+    """Output path for an input: same name plus suffix, in `folder` (vectors become .gpkg)."""
+    base, ext = os.path.splitext(os.path.basename(path))
+    ext = ".gpkg" if ext.lower() in VECTOR_EXT else (".tif" if ext.lower() in RASTER_EXT
+                                                     else ext)
+    return os.path.join(folder, base + suffix + ext)
+
+
+def apply_to_files(paths, transform, folder, suffix="_registered", progress=NO_PROGRESS):
+    """Registered copies of point clouds, rasters and vector files (by extension)."""
+    os.makedirs(folder, exist_ok=True)
+    outputs = []
+    for i, path in enumerate(paths):
+        out = registered_name(path, folder, suffix)
+        check_not_input(out, paths)
+        ext = os.path.splitext(path)[1].lower()
+        if ext in POINT_CLOUD_EXT:
+            apply_to_las(path, out, transform, progress=progress.sub(i / len(paths),
+                                                                   (i + 1) / len(paths)))
+        elif ext in RASTER_EXT:
+            apply_to_raster(path, out, transform)
+        elif ext in VECTOR_EXT:
+            apply_to_vector(path, out, transform)
+        else:
+            raise InputError(f"{path}: unknown kind of file {ext!r}; give LAS/LAZ "
+                             f"({', '.join(POINT_CLOUD_EXT)}), a raster ({', '.join(RASTER_EXT)})"
+                             f" or a vector file ({', '.join(VECTOR_EXT)})")
+        outputs.append(out)
+        progress.step((i + 1) / len(paths))
+    return outputs

@@ -5,8 +5,11 @@ ortho shows it, in map units. Control and check points are reported apart; leave
 residuals show what each control point would have scored had it not been fitted.
 """
 import numpy as np
+from shapely.geometry import LineString
 
-from .estimate import leave_one_out, residual_stats
+from .estimate import fit_transform, leave_one_out, residual_stats
+from .report import write_reports
+from .vector_io import write_layer
 
 THRESHOLDS = (0.05, 0.10)  # the paper's accuracy categories, metres
 
@@ -46,3 +49,32 @@ def _with_shares(stats, res):
     for t in THRESHOLDS:
         stats[f"share_under_{int(round(t * 100))}cm"] = float((d <= t).mean()) if len(d) else None
     return stats
+
+
+def gated_rmse(summary):
+    """The RMSE a quality gate looks at: check points when there are any, else control."""
+    group = "check" if summary["check"]["n"] else "control"
+    return group, summary[group].get("rmse_2d")
+
+
+def run_assessment(points, transform=None, model="affine", crs_wkt="", residuals_path=None,
+                   json_path=None, csv_path=None, html_path=None, extra=None):
+    """Assess `transform` (or, when None, a fit on the enabled control points) and write the
+    residual layer and the reports. Returns (rows, summary, transform)."""
+    fitted = transform is None
+    if fitted:
+        ctrl = [p for p in points if p.enabled and p.role == "control"]
+        transform = fit_transform([[p.src_x, p.src_y] for p in ctrl],
+                                  [[p.dst_x, p.dst_y] for p in ctrl], model).transform
+    rows, summary = assess(transform, points, model, fitted_on_points=fitted)
+    summary["transform_source"] = "fitted on the control points" if fitted else "given"
+    if residuals_path:
+        fields = [("gcp_id", str), ("role", str), ("origin", str), ("dx", float), ("dy", float),
+                  ("d2", float), ("loo_dx", float), ("loo_dy", float)]
+        feats = ((LineString([(r["dst_x"], r["dst_y"]),
+                              (r["dst_x"] + r["dx"], r["dst_y"] + r["dy"])]),
+                  {k: r.get(k, float("nan")) for k, _ in fields}) for r in rows)
+        write_layer(residuals_path, "residuals", "LineString", fields, feats, crs_wkt)
+    write_reports(rows, summary, json_path, csv_path, html_path, "Registration accuracy",
+                  {"transform": transform.to_dict(""), **(extra or {})})
+    return rows, summary, transform

@@ -7,9 +7,12 @@ Models: `affine` (6 parameters), `similarity` (4), `translation` (2).
 from dataclasses import dataclass, field
 
 import numpy as np
+from shapely.geometry import LineString
 
+from .controlpoints import ControlPoint, write_points_file
 from .errors import EstimationError
-from .transform import Affine
+from .transform import Affine, write_transform_json
+from .vector_io import write_layer
 
 MODELS = {"affine": 3, "similarity": 2, "translation": 1}  # minimum pairs for each
 PARAM_NAMES = {"affine": ["a", "b", "c", "d", "e", "f"],
@@ -142,3 +145,34 @@ def leave_one_out(src, dst, model="affine"):
             continue
         out[i] = np.array(t.apply(src[i, 0], src[i, 1])) - dst[i]
     return out
+
+
+def estimate_outputs(fit, matches, crs, crs_wkt, json_path, residuals_path=None,
+                     points_path=None, extra=None):
+    """Write the stage's files: transform JSON, residual vectors layer, `.points` file.
+
+    Residual vectors start at the reference point and end where the transform puts the
+    point-cloud point. Returns the transform JSON document.
+    """
+    stats = fit.stats()
+    doc = write_transform_json(
+        json_path, fit.transform, crs, model=fit.model,
+        conditioning_origin={"src": list(fit.origin_src), "dst": list(fit.origin_dst)},
+        residuals=stats, sigma0=fit.sigma0, std_errors=fit.std_errors,
+        condition_number=fit.condition, warnings=fit.warnings, **(extra or {}))
+    pred = np.column_stack(fit.transform.apply(matches.src[:, 0], matches.src[:, 1]))
+    if residuals_path:
+        fields = [("match", int), ("dx", float), ("dy", float), ("residual", float),
+                  ("dst_class", int)]
+        feats = ((LineString([matches.dst[i], pred[i]]),
+                  {"match": i + 1, "dx": float(fit.residuals[i, 0]),
+                   "dy": float(fit.residuals[i, 1]),
+                   "residual": float(np.hypot(*fit.residuals[i])),
+                   "dst_class": int(matches.dst_class[i])}) for i in range(len(matches)))
+        write_layer(residuals_path, "residuals", "LineString", fields, feats, crs_wkt)
+    if points_path:
+        pts = [ControlPoint(f"M{i + 1}", *matches.src[i], *matches.dst[i], True, "control",
+                            "auto") for i in range(len(matches))]
+        write_points_file(points_path, pts, crs_wkt,
+                          {p.gcp_id: tuple(fit.residuals[i]) for i, p in enumerate(pts)})
+    return doc

@@ -31,7 +31,8 @@ class SyntheticSceneAlgorithm(SemregAlgorithm):
         p(QgsProcessingParameterNumber("CELL_SIZE", self.tr("Ortho cell size (m)"), Number.Double,
                                        d.cell, minValue=0.005, maxValue=1.0),
           "Ground sampling distance of the orthophoto, in metres.")
-        p(QgsProcessingParameterCrs("CRS", self.tr("CRS"), d.crs),
+        # optional: QGIS 3.22 rejects a missing CRS value even when the parameter has a default
+        p(QgsProcessingParameterCrs("CRS", self.tr("CRS"), d.crs, optional=True),
           "Projected CRS of all outputs (metres). Default TWD97 / TM2 (EPSG:3826).")
         p(QgsProcessingParameterNumber("DENSITY", self.tr("Point density beside the vehicle "
                                                           "(pts/m²)"), Number.Double, d.density,
@@ -82,12 +83,13 @@ class SyntheticSceneAlgorithm(SemregAlgorithm):
                                   QgsProcessingOutputFile)):
             self.addOutput(cls(name, self.tr(label)))
 
-    def run(self, parameters, context, feedback):
+    def run_stage(self, parameters, context, feedback):
         num = lambda name: self.parameterAsDouble(parameters, name, context)  # noqa: E731
         crs = self.parameterAsCrs(parameters, "CRS", context)
         params = SceneParams(
             seed=self.parameterAsInt(parameters, "SEED", context), length=num("LENGTH"),
-            cell=num("CELL_SIZE"), crs=crs.authid() or crs.toWkt(),
+            cell=num("CELL_SIZE"), crs=(crs.authid() or crs.toWkt()) if crs.isValid() else
+            SceneParams.crs,
             origin=(num("ORIGIN_X"), num("ORIGIN_Y")), density=num("DENSITY"),
             shift_max=num("SHIFT_MAX"), rotation_max=num("ROTATION_MAX"),
             scale_max_ppm=num("SCALE_MAX_PPM"), drift_per_100m=(num("DRIFT_X"), num("DRIFT_Y")),

@@ -53,11 +53,11 @@ class SemregAlgorithm(QgsProcessingAlgorithm):
 
     def processAlgorithm(self, parameters, context, feedback):  # noqa: N802
         try:
-            return self.run(parameters, context, feedback)
+            return self.run_stage(parameters, context, feedback)
         except SemregError as exc:
             raise QgsProcessingException(str(exc)) from exc
 
-    def run(self, parameters, context, feedback):
+    def run_stage(self, parameters, context, feedback):
         raise NotImplementedError
 
 

@@ -4,6 +4,10 @@ import os
 from qgis.core import QgsProcessingProvider
 from qgis.PyQt.QtGui import QIcon
 
+from .alg_apply_transform import ApplyTransformAlgorithm
+from .alg_assess_accuracy import AssessAccuracyAlgorithm
+from .alg_estimate_transform import EstimateTransformAlgorithm
+from .alg_filter_matches import FilterMatchesAlgorithm
 from .alg_synthetic_scene import SyntheticSceneAlgorithm
 
 ICON = os.path.join(os.path.dirname(os.path.dirname(__file__)), "icon.svg")
@@ -25,5 +29,7 @@ class SemregProvider(QgsProcessingProvider):
         return QIcon(ICON)
 
     def loadAlgorithms(self):  # noqa: N802 (QGIS API name)
-        for alg in (SyntheticSceneAlgorithm(),):
+        for alg in (SyntheticSceneAlgorithm(), FilterMatchesAlgorithm(),
+                    EstimateTransformAlgorithm(), AssessAccuracyAlgorithm(),
+                    ApplyTransformAlgorithm()):
             self.addAlgorithm(alg)

@@ -1,0 +1,145 @@
+"""Ground selection: which points are bare ground (the road surface and its markings).
+
+`csf` is the cloth simulation filter (Zhang et al. 2016; the paper's choice). The cloth only
+ever rests on the lowest points, so each tile feeds CSF the lowest point of every small
+cell (a few tens of thousands of points however dense the cloud) and classifies all its
+points against the exported cloth itself: point count costs numpy time, not CSF memory.
+"""
+import contextlib
+import dataclasses
+import math
+import os
+import sys
+from dataclasses import dataclass
+
+import numpy as np
+
+from ..errors import InputError
+from .lasio import GROUND_CLASS
+
+METHODS = ("csf", "classification", "none")
+NOISE_CLASSES = (7, 18)   # ASPRS low and high noise
+
+
+@dataclass(frozen=True)
+class CsfParams:
+    """Cloth simulation settings; the defaults suit roads (flat, kerbs, parked cars)."""
+    cloth_resolution: float = 0.5   # m between cloth nodes
+    rigidness: int = 3              # 1 steep slopes … 3 flat terrain
+    class_threshold: float = 0.2    # m from the cloth still counted as ground (kerbs are 0.15)
+    slope_smooth: bool = True       # CSF's post-processing of steep cloth steps
+    iterations: int = 500
+    time_step: float = 0.65
+    overlap: float = 5.0            # m of neighbouring tiles each tile's cloth also covers
+
+
+def csf_params(options=None):
+    """CsfParams from a dict of overrides; unknown or bad values are an InputError."""
+    options = dict(options or {})
+    names = {f.name for f in dataclasses.fields(CsfParams)}
+    unknown = sorted(set(options) - names)
+    if unknown:
+        raise InputError(f"unknown CSF parameter(s) {unknown}; known: {sorted(names)}")
+    params = CsfParams(**options)
+    if params.cloth_resolution <= 0 or params.class_threshold <= 0 or params.overlap < 0 \
+            or params.rigidness not in (1, 2, 3) or params.iterations < 1:
+        raise InputError(f"CSF parameters {params} are out of range: resolution and threshold "
+                         "must be > 0, overlap >= 0, rigidness 1, 2 or 3, iterations >= 1")
+    return params
+
+
+def usable(points):
+    """Points that may count at all: not withheld, not flagged as noise."""
+    keep = ~points.withheld
+    for cls in NOISE_CLASSES:
+        keep &= points.classification != cls
+    return keep
+
+
+def is_ground_class(points):
+    return points.classification == GROUND_CLASS
+
+
+class LowestPoints:
+    """The lowest z in each cell of a regular grid, accumulated chunk by chunk."""
+
+    def __init__(self, x0, y0, x1, y1, cell):
+        self.x0, self.y0, self.cell = x0, y0, cell
+        self.cols = int(math.ceil((x1 - x0) / cell)) + 1
+        self.rows = int(math.ceil((y1 - y0) / cell)) + 1
+        self.z = np.full(self.rows * self.cols, np.inf)
+
+    def add(self, x, y, z):
+        col = np.clip(((x - self.x0) / self.cell).astype(np.int64), 0, self.cols - 1)
+        row = np.clip(((y - self.y0) / self.cell).astype(np.int64), 0, self.rows - 1)
+        np.minimum.at(self.z, row * self.cols + col, z)
+
+    def points(self):
+        """(n, 3) cell centres with their lowest z, for the cells that hold points."""
+        cells = np.flatnonzero(np.isfinite(self.z))
+        row, col = np.divmod(cells, self.cols)
+        return np.column_stack([self.x0 + (col + 0.5) * self.cell,
+                                self.y0 + (row + 0.5) * self.cell, self.z[cells]])
+
+
+@dataclass
+class Cloth:
+    """The simulated cloth: heights on a regular node grid, bilinear in between."""
+    x0: float
+    y0: float
+    step: float
+    height: np.ndarray       # (rows, cols)
+
+    @classmethod
+    def simulate(cls, xyz, params):
+        import CSF  # needed for ground='csf' only
+
+
+        csf = CSF.CSF()
+        csf.params.cloth_resolution = params.cloth_resolution
+        csf.params.rigidness = params.rigidness
+        csf.params.bSloopSmooth = params.slope_smooth
+        csf.params.interations = params.iterations   # sic, CSF's spelling
+        csf.params.time_step = params.time_step
+        csf.setPointCloud(np.ascontiguousarray(xyz, dtype=np.float64))
+        with _quiet_stdout():  # CSF prints every step of every run
+            nodes = np.asarray(csf.do_cloth_export()).reshape(-1, 3)
+        cols = int(np.argmax(nodes[:, 1] != nodes[0, 1])) or len(nodes)
+        height = nodes[:, 2].reshape(-1, cols)
+        return cls(nodes[0, 0], nodes[0, 1], params.cloth_resolution, height)
+
+    def at(self, x, y):
+        """Cloth height under points (CSF's cloth has a margin: at least 3×3 nodes)."""
+        rows, cols = self.height.shape
+        fx = np.clip((x - self.x0) / self.step, 0, cols - 1)
+        fy = np.clip((y - self.y0) / self.step, 0, rows - 1)
+        ix = np.minimum(fx.astype(np.int64), cols - 2)
+        iy = np.minimum(fy.astype(np.int64), rows - 2)
+        tx, ty = fx - ix, fy - iy
+        h = self.height
+        return ((1 - ty) * ((1 - tx) * h[iy, ix] + tx * h[iy, ix + 1])
+                + ty * ((1 - tx) * h[iy + 1, ix] + tx * h[iy + 1, ix + 1]))
+
+
+def cloth_ground(cloth, x, y, z, params):
+    """Points within class_threshold of the cloth."""
+    return np.abs(z - cloth.at(x, y)) <= params.class_threshold
+
+
+@contextlib.contextmanager
+def _quiet_stdout():
+    """Silence C++ writes to file descriptor 1 (Python's sys.stdout is not enough)."""
+    if sys.stdout is not None:
+        sys.stdout.flush()
+    try:
+        saved = os.dup(1)
+    except OSError:  # no stdout at all (some GUI launches): nothing to silence
+        yield
+        return
+    with open(os.devnull, "w") as null:
+        os.dup2(null.fileno(), 1)
+    try:
+        yield
+    finally:
+        os.dup2(saved, 1)
+        os.close(saved)

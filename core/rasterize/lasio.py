@@ -1,0 +1,126 @@
+"""LAS/LAZ inputs: header checks and CRS (cheap, first), then points streamed in chunks.
+
+Every problem with a file is an InputError naming the file and what to do about it.
+Checks that need the points themselves (intensity all zero, no ground class) run while the
+file streams, so they cost no extra read; they fire before any output exists.
+"""
+import os
+from dataclasses import dataclass
+
+import laspy
+import numpy as np
+
+from ..errors import CrsError, InputError
+from ..raster_io import crs_wkt
+from .crs import equivalent, horizontal_wkt
+
+# laspy raises LaspyException on bad headers, lazrs a RuntimeError on broken compressed
+# data; truncated plain LAS ends in numpy's ValueError.
+READ_ERRORS = (laspy.errors.LaspyException, RuntimeError, OSError, ValueError, EOFError)
+GROUND_CLASS = 2
+
+
+@dataclass(frozen=True)
+class LasInfo:
+    path: str
+    point_count: int
+    bounds: tuple        # xmin, ymin, xmax, ymax from the header
+    crs_wkt: str         # horizontal CRS from the VLRs; '' when the file has none
+
+
+@dataclass
+class Points:
+    x: np.ndarray
+    y: np.ndarray
+    z: np.ndarray
+    intensity: np.ndarray
+    classification: np.ndarray
+    withheld: np.ndarray
+
+    def __len__(self):
+        return len(self.x)
+
+
+def scan(paths):
+    """Header facts of every input file (no points read)."""
+    paths = [os.fspath(p) for p in ([paths] if isinstance(paths, (str, os.PathLike)) else paths)]
+    if not paths:
+        raise InputError("no point cloud given; pass one or more LAS/LAZ files")
+    return [scan_file(p) for p in paths]
+
+
+def scan_file(path):
+    if not os.path.isfile(path):
+        raise InputError(f"point cloud {path} does not exist")
+    try:
+        with laspy.open(path) as reader:
+            header = reader.header
+    except READ_ERRORS as exc:
+        raise _unreadable(path, exc) from None
+    if header.point_count == 0:
+        raise InputError(f"point cloud {path} has no points; remove it from the inputs")
+    if "intensity" not in header.point_format.dimension_names:
+        raise _no_intensity(path)
+    mins, maxs = header.mins, header.maxs
+    return LasInfo(path, int(header.point_count),
+                   (float(mins[0]), float(mins[1]), float(maxs[0]), float(maxs[1])),
+                   _header_crs(path, header))
+
+
+def _header_crs(path, header):
+    try:
+        crs = header.parse_crs()  # WKT VLR first, then GeoTIFF keys
+    except Exception as exc:  # pyproj refuses a malformed WKT or GeoKey set in many ways
+        raise CrsError(f"point cloud {path} carries a CRS that cannot be parsed ({exc}); "
+                       "give the crs parameter to override it") from None
+    return horizontal_wkt(crs.to_wkt()) if crs is not None else ""
+
+
+def resolve_crs(infos, override=None):
+    """The one CRS of all inputs: the override if given, else the files' own (all alike)."""
+    if override:
+        return crs_wkt(override)
+    missing = [i.path for i in infos if not i.crs_wkt]
+    if missing:
+        more = f" (and {len(missing) - 1} more)" if len(missing) > 1 else ""
+        raise CrsError(f"point cloud {missing[0]}{more} has no CRS (no WKT or GeoTIFF-keys "
+                       "VLR); give the crs parameter, e.g. EPSG:2154")
+    first = infos[0]
+    for info in infos[1:]:
+        if not equivalent(first.crs_wkt, info.crs_wkt, info.bounds, tolerance=1e-3):
+            raise CrsError(f"point clouds {first.path} and {info.path} are in different CRSs; "
+                           "reproject them to one CRS first (or give the crs parameter if the "
+                           "files are mislabelled)")
+    return first.crs_wkt
+
+
+def read_points(path, chunk_size, need_ground_class=False):
+    """Yield the points of one file in chunks; validate the file as it streams."""
+    max_intensity, ground = 0, 0
+    try:
+        with laspy.open(path) as reader:
+            for chunk in reader.chunk_iterator(chunk_size):
+                points = Points(np.asarray(chunk.x), np.asarray(chunk.y), np.asarray(chunk.z),
+                                np.asarray(chunk.intensity), np.asarray(chunk.classification),
+                                np.asarray(chunk.withheld, dtype=bool))
+                if len(points):
+                    max_intensity = max(max_intensity, int(points.intensity.max()))
+                    ground += int(np.count_nonzero(points.classification == GROUND_CLASS))
+                yield points
+    except READ_ERRORS as exc:
+        raise _unreadable(path, exc) from None
+    if max_intensity == 0:
+        raise _no_intensity(path)
+    if need_ground_class and ground == 0:
+        raise InputError(f"point cloud {path} has no ground-classified points (class 2); "
+                         "classify it first or use ground='csf'")
+
+
+def _unreadable(path, exc):
+    return InputError(f"point cloud {path} cannot be read as LAS/LAZ ({exc}); check the file "
+                      "(it may be truncated or corrupt) or export it again")
+
+
+def _no_intensity(path):
+    return InputError(f"point cloud {path} has no intensity (the values are all zero or the "
+                      "field is missing); export it with intensity or leave it out")

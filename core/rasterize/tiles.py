@@ -1,0 +1,123 @@
+"""Spatial tiles of the output grid, and the on-disk store that points are spilled into.
+
+Memory stays bounded whatever the drive's length: the reading pass sorts each chunk of
+points into the tiles it touches and appends them to one small file per tile; later each
+tile is processed alone, its points read back in chunks. A point near a tile's edge is also
+written to the neighbouring tiles whose `reach` (the overlap every tile sees around its
+core: for the ground filter and for the raster halo) covers it.
+"""
+import math
+import os
+from dataclasses import dataclass
+
+import numpy as np
+
+from ..raster_io import Grid
+
+# Coordinates are stored relative to the tile's top-left corner: float32 keeps them to a few
+# micrometres over a tile, at half the size of float64.
+RECORD = np.dtype([("x", "<f4"), ("y", "<f4"), ("z", "<f4"), ("intensity", "<u2")])
+
+
+@dataclass(frozen=True)
+class TileLayout:
+    grid: Grid
+    size: int            # core tile edge, cells
+    halo: int            # raster halo around the core, cells
+    reach: float         # how far around its core a tile sees points, map units
+
+    @classmethod
+    def make(cls, grid, size, halo, reach):
+        """A layout whose tiles are big enough that a point lands in at most 2×2 of them
+        (a tile at least 2·reach wide)."""
+        reach = max(reach, halo * max(grid.dx, grid.dy))
+        size = max(size, math.ceil(2 * reach / grid.dx), math.ceil(2 * reach / grid.dy))
+        return cls(grid, size, halo, reach)
+
+    @property
+    def nx(self):
+        return math.ceil(self.grid.width / self.size)
+
+    @property
+    def ny(self):
+        return math.ceil(self.grid.height / self.size)
+
+    def tile_xy(self, tile):
+        return tile % self.nx, tile // self.nx
+
+    def core(self, tile):
+        """(col0, row0, cols, rows) of a tile's own cells in the grid."""
+        tx, ty = self.tile_xy(tile)
+        col0, row0 = tx * self.size, ty * self.size
+        return (col0, row0, min(self.size, self.grid.width - col0),
+                min(self.size, self.grid.height - row0))
+
+    def origin(self, tile):
+        """Map coordinates of a tile's top-left corner (the origin of its stored points)."""
+        col0, row0, _, _ = self.core(tile)
+        x, y = self.grid.to_map(col0, row0)
+        return float(x), float(y)
+
+    def assign(self, x, y):
+        """(point index, tile id) pairs: every tile whose core + reach holds each point."""
+        g = self.grid
+        col, row = g.to_pixel(x, y)
+        rx, ry = self.reach / g.dx, self.reach / g.dy
+        inside = np.flatnonzero((col >= -rx) & (col < g.width + rx)
+                                & (row >= -ry) & (row < g.height + ry))
+        col, row = col[inside], row[inside]
+        x_lo, x_hi = self._span(col, rx, self.nx)
+        y_lo, y_hi = self._span(row, ry, self.ny)
+        two_x, two_y = x_hi != x_lo, y_hi != y_lo
+        both = two_x & two_y
+        index = np.concatenate([inside, inside[two_x], inside[two_y], inside[both]])
+        tx = np.concatenate([x_lo, x_hi[two_x], x_lo[two_y], x_hi[both]])
+        ty = np.concatenate([y_lo, y_lo[two_x], y_hi[two_y], y_hi[both]])
+        return index, ty * self.nx + tx
+
+    def _span(self, pos, reach, count):
+        lo = np.clip(np.floor((pos - reach) / self.size), 0, count - 1).astype(np.int64)
+        hi = np.clip(np.floor((pos + reach) / self.size), 0, count - 1).astype(np.int64)
+        return lo, hi
+
+
+class TileStore:
+    """Points spilled to one append-only file per tile, under a temporary folder."""
+
+    def __init__(self, layout, folder):
+        self.layout, self.folder = layout, folder
+        self.counts = {}
+
+    def add(self, x, y, z, intensity):
+        """Append points (map coordinates) to the tiles they belong to."""
+        index, tile = self.layout.assign(x, y)
+        order = np.argsort(tile, kind="stable")
+        index, tile = index[order], tile[order]
+        starts = np.flatnonzero(np.r_[True, tile[1:] != tile[:-1]])
+        ends = np.r_[starts[1:], len(tile)]
+        for s, e in zip(starts, ends):
+            self._append(int(tile[s]), x, y, z, intensity, index[s:e])
+
+    def _append(self, tile, x, y, z, intensity, index):
+        ox, oy = self.layout.origin(tile)
+        rec = np.empty(len(index), RECORD)
+        rec["x"] = x[index] - ox
+        rec["y"] = oy - y[index]   # rows run south, like the grid's
+        rec["z"] = z[index]
+        rec["intensity"] = intensity[index]
+        with open(self._path(tile), "ab") as f:
+            rec.tofile(f)
+        self.counts[tile] = self.counts.get(tile, 0) + len(index)
+
+    def read(self, tile, chunk_size):
+        """Yield a tile's points as RECORD arrays of at most `chunk_size`."""
+        data = np.memmap(self._path(tile), RECORD, mode="r")
+        for start in range(0, len(data), chunk_size):
+            yield np.array(data[start:start + chunk_size])
+        del data
+
+    def remove(self, tile):
+        os.remove(self._path(tile))
+
+    def _path(self, tile):
+        return os.path.join(self.folder, f"tile_{tile}.bin")

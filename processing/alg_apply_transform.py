@@ -1,0 +1,54 @@
+"""semreg:applytransform — registered copies of point clouds, rasters and vector layers."""
+import json
+import os
+
+from qgis.core import (QgsProcessing, QgsProcessingOutputMultipleLayers,
+                       QgsProcessingOutputString, QgsProcessingParameterFile,
+                       QgsProcessingParameterFolderDestination,
+                       QgsProcessingParameterMultipleLayers, QgsProcessingParameterString)
+
+from ..core.apply import apply_to_files, pdal_matrix
+from ..core.atomic import atomic_path
+from ..core.transform import read_transform_json
+from .base import SemregAlgorithm, progress_for
+
+
+class ApplyTransformAlgorithm(SemregAlgorithm):
+    NAME = "applytransform"
+    DISPLAY = "Apply transform"
+    HELP = ("Stage 7. Writes registered copies of LAS/LAZ point clouds (streamed; every point "
+            "attribute and VLR kept, header bounds and offsets updated), rasters (the affine "
+            "goes into the geotransform: no resampling) and vector files. Inputs are never "
+            "overwritten. Also writes the transform as a PDAL filters.transformation "
+            "pipeline (pdal_transformation.json) for PDAL users.")
+
+    def initAlgorithm(self, config=None):  # noqa: N802 (QGIS API name)
+        p = self.addHelpedParameter
+        p(QgsProcessingParameterMultipleLayers("INPUTS", self.tr("Files to register"),
+                                               QgsProcessing.SourceType.TypeFile),
+          "LAS/LAZ files, rasters (GeoTIFF…) and vector files (GeoPackage…) in the point "
+          "cloud's coordinates.")
+        p(QgsProcessingParameterFile("TRANSFORM", self.tr("Transform JSON"), extension="json"),
+          "Transform from semreg:estimatetransform (point cloud → reference).")
+        p(QgsProcessingParameterString("SUFFIX", self.tr("Name suffix"), "_registered"),
+          "Added to each input's file name for its registered copy.")
+        p(QgsProcessingParameterFolderDestination("OUTPUT_FOLDER", self.tr("Output folder")),
+          "Folder for the registered copies and the PDAL pipeline.")
+        self.addOutput(QgsProcessingOutputMultipleLayers("OUTPUT_FILES",
+                                                         self.tr("Registered files")))
+        self.addOutput(QgsProcessingOutputString("PDAL_MATRIX", self.tr("PDAL 4×4 matrix")))
+
+    def run_stage(self, parameters, context, feedback):
+        paths = self.parameterAsFileList(parameters, "INPUTS", context)
+        transform, crs, _ = read_transform_json(
+            self.parameterAsFile(parameters, "TRANSFORM", context))
+        folder = self.parameterAsString(parameters, "OUTPUT_FOLDER", context)
+        outputs = apply_to_files(paths, transform, folder,
+                                 self.parameterAsString(parameters, "SUFFIX", context),
+                                 progress_for(feedback))
+        matrix = pdal_matrix(transform)
+        with atomic_path(os.path.join(folder, "pdal_transformation.json")) as tmp:
+            with open(tmp, "w", encoding="utf-8") as fh:
+                json.dump({"pipeline": [{"type": "filters.transformation", "matrix": matrix}],
+                           "crs": crs}, fh, indent=2)
+        return {"OUTPUT_FILES": outputs, "PDAL_MATRIX": matrix, "OUTPUT_FOLDER": folder}
