@@ -1,4 +1,6 @@
 """Burn shapely polygons into a pixel window of a Grid (OpenCV fill, holes respected)."""
+import math
+
 import cv2
 import numpy as np
 
@@ -24,19 +26,26 @@ def burn(grid, items, dtype=np.uint8, fill=0, out=None):
         gx0, gy0, gx1, gy1 = geom.bounds
         if gx1 < x0 or gx0 > x1 or gy1 < y0 or gy0 > y1:
             continue
-        # work in the polygon's own pixel box: a window-sized mask per marking is far slower
+        # Fill on the polygon's whole pixel box, then paste the part inside the window: a box
+        # clipped at the window edge would shift slanted edges by a pixel with the window's
+        # position (OpenCV's fill), and tiles would not join. It is also far faster than a
+        # window-sized mask per polygon.
         c0, r0 = grid.to_pixel(gx0, gy1)
         c1, r1 = grid.to_pixel(gx1, gy0)
-        c0, r0 = max(int(c0) - 1, 0), max(int(r0) - 1, 0)
-        c1, r1 = min(int(c1) + 2, grid.width), min(int(r1) + 2, grid.height)
-        sub = grid.window(c0, r0, c1 - c0, r1 - r0)
-        view = arr[r0:r1, c0:c1]
+        c0, r0 = math.floor(c0) - 1, math.floor(r0) - 1
+        c1, r1 = math.ceil(c1) + 1, math.ceil(r1) + 1
+        own = grid.window(c0, r0, c1 - c0, r1 - r0)
+        mask = np.zeros((own.height, own.width), np.uint8)
         for ext, holes in _rings(geom):
-            mask = np.zeros(view.shape, np.uint8)
-            cv2.fillPoly(mask, [_to_px(sub, ext, scale)], 1, cv2.LINE_8, _SUB)
+            cv2.fillPoly(mask, [_to_px(own, ext, scale)], 1, cv2.LINE_8, _SUB)
             if holes:
-                cv2.fillPoly(mask, [_to_px(sub, h, scale) for h in holes], 0, cv2.LINE_8, _SUB)
-            view[mask.astype(bool)] = value
+                cv2.fillPoly(mask, [_to_px(own, h, scale) for h in holes], 0, cv2.LINE_8, _SUB)
+        a0, b0 = max(c0, 0), max(r0, 0)
+        a1, b1 = min(c1, grid.width), min(r1, grid.height)
+        if a1 <= a0 or b1 <= b0:
+            continue
+        inside = mask[b0 - r0:b1 - r0, a0 - c0:a1 - c0].astype(bool)
+        arr[b0:b1, a0:a1][inside] = value
     return arr
 
 

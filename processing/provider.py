@@ -7,7 +7,10 @@ from qgis.PyQt.QtGui import QIcon
 from .alg_apply_transform import ApplyTransformAlgorithm
 from .alg_assess_accuracy import AssessAccuracyAlgorithm
 from .alg_estimate_transform import EstimateTransformAlgorithm
+from .alg_export_training import ExportTrainingTilesAlgorithm
 from .alg_filter_matches import FilterMatchesAlgorithm
+from .alg_rasterize import RasterizePointCloudAlgorithm
+from .alg_segment_markings import SegmentMarkingsAlgorithm
 from .alg_synthetic_scene import SyntheticSceneAlgorithm
 
 ICON = os.path.join(os.path.dirname(os.path.dirname(__file__)), "icon.svg")
@@ -29,7 +32,8 @@ class SemregProvider(QgsProcessingProvider):
         return QIcon(ICON)
 
     def loadAlgorithms(self):  # noqa: N802 (QGIS API name)
-        for alg in (SyntheticSceneAlgorithm(), FilterMatchesAlgorithm(),
-                    EstimateTransformAlgorithm(), AssessAccuracyAlgorithm(),
-                    ApplyTransformAlgorithm()):
+        for alg in (SyntheticSceneAlgorithm(), RasterizePointCloudAlgorithm(),
+                    SegmentMarkingsAlgorithm(), ExportTrainingTilesAlgorithm(),
+                    FilterMatchesAlgorithm(), EstimateTransformAlgorithm(),
+                    AssessAccuracyAlgorithm(), ApplyTransformAlgorithm()):
             self.addAlgorithm(alg)

@@ -46,8 +46,7 @@ def raster_file(alg, parameters, name, context):
     layer = alg.parameterAsRasterLayer(parameters, name, context)
     if layer is None:
         raise QgsProcessingException(alg.invalidRasterError(parameters, name))
-    path = layer.source().split("|")[0]
-    return path, layer.crs()
+    return layer.source().split("|")[0]
 
 
 def crs_strings(crs):

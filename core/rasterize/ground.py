@@ -2,11 +2,15 @@
 
 `csf` is the cloth simulation filter (Zhang et al. 2016; the paper's choice). The cloth only
 ever rests on the lowest points, so each tile feeds CSF the lowest point of every small
-cell (a few tens of thousands of points however dense the cloud) and classifies all its
-points against the exported cloth itself: point count costs numpy time, not CSF memory.
+cell (a few tens of thousands of points however dense the cloud), exports the cloth and
+classifies all its points against it in numpy: point count costs numpy time, not CSF
+memory. CSF runs on one thread, which makes it repeatable.
 """
 import contextlib
+import ctypes
 import dataclasses
+import functools
+import glob
 import math
 import os
 import sys
@@ -60,6 +64,31 @@ def is_ground_class(points):
     return points.classification == GROUND_CLASS
 
 
+class CsfTile:
+    """CSF over one tile's area: `add` points chunk by chunk, `fit` the cloth, then ask
+    `is_ground` of the same points, chunk by chunk again.
+
+    The cloth's height is taken once per decimation cell (its centre), not per point: the
+    cloth bends over metres, so within a cell it moves by millimetres.
+    """
+
+    def __init__(self, x0, y0, x1, y1, params):
+        self.params = params
+        self.lowest = LowestPoints(x0, y0, x1, y1, params.cloth_resolution / 2)
+        self.surface = None
+
+    def add(self, x, y, z):
+        self.lowest.add(x, y, z)
+
+    def fit(self):
+        cloth = Cloth.simulate(self.lowest.points(), self.params)
+        self.surface = cloth.at(*self.lowest.centres()).astype(np.float32)
+
+    def is_ground(self, x, y, z):
+        """Points within class_threshold of the cloth."""
+        return np.abs(z - self.surface[self.lowest.index(x, y)]) <= self.params.class_threshold
+
+
 class LowestPoints:
     """The lowest z in each cell of a regular grid, accumulated chunk by chunk."""
 
@@ -69,17 +98,24 @@ class LowestPoints:
         self.rows = int(math.ceil((y1 - y0) / cell)) + 1
         self.z = np.full(self.rows * self.cols, np.inf)
 
+    def index(self, x, y):
+        """Flat cell index of points (points off the grid go to its edge cells)."""
+        return (_bounded((y - self.y0) / self.cell, self.rows) * self.cols
+                + _bounded((x - self.x0) / self.cell, self.cols))
+
     def add(self, x, y, z):
-        col = np.clip(((x - self.x0) / self.cell).astype(np.int64), 0, self.cols - 1)
-        row = np.clip(((y - self.y0) / self.cell).astype(np.int64), 0, self.rows - 1)
-        np.minimum.at(self.z, row * self.cols + col, z)
+        np.minimum.at(self.z, self.index(x, y), z)
+
+    def centres(self):
+        """x, y of every cell's centre, in flat-index order."""
+        row, col = np.divmod(np.arange(self.rows * self.cols), self.cols)
+        return self.x0 + (col + 0.5) * self.cell, self.y0 + (row + 0.5) * self.cell
 
     def points(self):
         """(n, 3) cell centres with their lowest z, for the cells that hold points."""
         cells = np.flatnonzero(np.isfinite(self.z))
-        row, col = np.divmod(cells, self.cols)
-        return np.column_stack([self.x0 + (col + 0.5) * self.cell,
-                                self.y0 + (row + 0.5) * self.cell, self.z[cells]])
+        x, y = self.centres()
+        return np.column_stack([x[cells], y[cells], self.z[cells]])
 
 
 @dataclass
@@ -94,7 +130,6 @@ class Cloth:
     def simulate(cls, xyz, params):
         import CSF  # needed for ground='csf' only
 
-
         csf = CSF.CSF()
         csf.params.cloth_resolution = params.cloth_resolution
         csf.params.rigidness = params.rigidness
@@ -102,6 +137,7 @@ class Cloth:
         csf.params.interations = params.iterations   # sic, CSF's spelling
         csf.params.time_step = params.time_step
         csf.setPointCloud(np.ascontiguousarray(xyz, dtype=np.float64))
+        _one_thread(CSF)
         with _quiet_stdout():  # CSF prints every step of every run
             nodes = np.asarray(csf.do_cloth_export()).reshape(-1, 3)
         cols = int(np.argmax(nodes[:, 1] != nodes[0, 1])) or len(nodes)
@@ -121,9 +157,26 @@ class Cloth:
                 + ty * ((1 - tx) * h[iy + 1, ix] + tx * h[iy + 1, ix + 1]))
 
 
-def cloth_ground(cloth, x, y, z, params):
-    """Points within class_threshold of the cloth."""
-    return np.abs(z - cloth.at(x, y)) <= params.class_threshold
+def _one_thread(csf_module):
+    """Run CSF on one OpenMP thread: its threads race, so the cloth (and the ground set)
+    changes from run to run; on one thread it is repeatable, and as fast on tile cloths."""
+    runtime = _openmp_runtime(os.path.dirname(csf_module.__file__))
+    if runtime is not None:
+        runtime.omp_set_num_threads(1)   # for the calling thread, which runs the cloth
+
+
+@functools.lru_cache(maxsize=None)
+def _openmp_runtime(site):
+    """The OpenMP runtime bundled with the cloth-simulation-filter wheel (None if absent)."""
+    found = glob.glob(os.path.join(site, "cloth_simulation_filter.libs", "libgomp*"))
+    return ctypes.CDLL(found[0]) if found else None
+
+
+def _bounded(position, count):
+    """Cell numbers 0..count-1 of positions in cells (np.clip is slower on big arrays)."""
+    cell = position.astype(np.int64)
+    np.maximum(cell, 0, out=cell)
+    return np.minimum(cell, count - 1, out=cell)
 
 
 @contextlib.contextmanager

@@ -1,35 +1,36 @@
 """Stage 1: LAS/LAZ point cloud(s) → ground intensity GeoTIFF on a grid (snapped to a
 reference raster when one is given).
 
-The run in three passes, each with bounded memory:
+A run makes three passes, each with bounded memory:
 1. read every file in chunks, drop unusable points, spill the rest into per-tile files;
 2. per tile (core + halo): ground filter, binning, TIN fill of narrow gaps, max filter;
    the tile's core is kept on disk and, for a stretch, its histogram observed;
 3. write the GeoTIFF tile by tile (band 1 intensity, band 2 ground points per cell).
 A cancel or an error anywhere leaves no output (RasterWriter writes under a temporary name).
 """
+import dataclasses
 import os
 import tempfile
 import time
+from dataclasses import dataclass
 
 import numpy as np
 
 from ..atomic import check_not_input
 from ..errors import InputError
 from ..progress import NO_PROGRESS
-from ..raster_io import GTIFF_OPTIONS, RasterWriter
+from ..raster_io import RasterWriter
 from .enhance import Encoding, max_filter as apply_max_filter
 from .extent import data_bounds, output_grid
 from .fill import tin_fill
 from .grid_accumulate import STATISTICS, accumulator
-from .ground import (METHODS, Cloth, LowestPoints, cloth_ground, csf_params as make_csf_params,
-                     is_ground_class, usable)
+from .ground import METHODS, CsfTile, csf_params as make_csf_params, is_ground_class, usable
 from .lasio import read_points, resolve_crs, scan
 from .tiles import TileLayout, TileStore
 
 TILE_CELLS = 2048      # core tile edge: ~40 m at 2 cm, ~400 m at 20 cm
 BAND_NAMES = ["intensity", "point_count"]
-EDGE = 1e-4            # cells
+EDGE = 1e-3            # cells: above float32 rounding over a tile
 
 
 def rasterize_pointcloud(paths, output, *, reference=None, cell_size=None, extent=None,
@@ -51,28 +52,27 @@ def rasterize_pointcloud(paths, output, *, reference=None, cell_size=None, exten
     normalize: 'none' (float32, nodata -9999) or a 2–98 % stretch to 'uint8' / 'uint16'
         (nodata 0; counts clipped to the type's maximum).
     max_filter: size in pixels of the maximum filter (0 or 1: none).
-    Returns a summary dict (counts, grid, timings in seconds).
+    chunk_size: points read (and held) at a time; tile_cells: core tile edge in cells;
+        temp_dir: where the per-tile spill files go (default: the system's temp folder;
+        they take ~14 bytes per point).
+    Returns a summary dict: points_read, points_used (after noise / class filters),
+    ground_points, cells, cells_with_data, filled_cells, nodata_cells, tiles, files,
+    files_skipped (outside the grid), grid, stretch (normalize only) and timings (s).
     """
     t_start = time.perf_counter()
-    if ground not in METHODS:
-        raise InputError(f"ground {ground!r} is not one of {list(METHODS)}")
-    if statistic not in STATISTICS:
-        raise InputError(f"statistic {statistic!r} is not one of {list(STATISTICS)}")
-    if not (isinstance(max_filter, int) and max_filter >= 0 and (max_filter <= 1
-                                                                  or max_filter % 2)):
-        raise InputError(f"max_filter {max_filter!r} must be 0, 1 or an odd number of pixels")
-    if not (isinstance(chunk_size, int) and chunk_size > 0):
-        raise InputError(f"chunk_size {chunk_size!r} must be a positive number of points")
-    params = make_csf_params(csf_params)
+    settings = _settings(ground, csf_params, statistic, max_gap, gap_unit, max_filter,
+                         chunk_size)
     encoding = Encoding(normalize)
-
     infos = scan(paths)
     check_not_input(output, [i.path for i in infos] + [reference])
     grid = output_grid(data_bounds(infos), resolve_crs(infos, crs), reference, cell_size,
                        extent)
-    gap = _gap_cells(max_gap, gap_unit, grid)
-    layout = TileLayout.make(grid, tile_cells, halo=2 * gap + max_filter // 2 + 3,
-                             reach=params.overlap if ground == "csf" else 0.0)
+    settings = dataclasses.replace(settings, gap=_gap_cells(max_gap, gap_unit, grid))
+    # a tile's raster halo: the gap closing looks max_gap cells out, the TIN corners of a
+    # gap lie up to max_gap + 1 beyond it, the max filter its radius; plus a margin
+    layout = TileLayout.make(grid, tile_cells,
+                             halo=2 * settings.gap + max_filter // 2 + 3,
+                             reach=settings.csf.overlap if ground == "csf" else 0.0)
     summary = {"output": os.fspath(output), "files": [i.path for i in infos],
                "grid": _grid_dict(grid), "tile_cells": layout.size,
                "timings": {"scan": time.perf_counter() - t_start}}
@@ -80,20 +80,19 @@ def rasterize_pointcloud(paths, output, *, reference=None, cell_size=None, exten
     with tempfile.TemporaryDirectory(prefix="semreg-rasterize-", dir=temp_dir) as folder:
         store = TileStore(layout, folder)
         t = time.perf_counter()
-        summary.update(_spill(infos, store, ground, chunk_size, progress.sub(0.0, 0.5)))
+        summary.update(_spill(infos, store, settings, progress.sub(0.0, 0.5)))
         summary["timings"]["read"] = time.perf_counter() - t
-        tiles = _TileJob(store, layout, ground, params, statistic, gap, max_filter,
-                         chunk_size, encoding, folder)
-        tiles.run(progress.sub(0.5, 0.95))
-        if tiles.ground_points == 0:
+        job = _TileJob(store, settings, encoding, folder)
+        job.run(progress.sub(0.5, 0.95))
+        if job.ground_points == 0:
             raise InputError(f"no ground point of {', '.join(summary['files'])} falls on the "
                              "output grid; check the extent or reference and the ground "
                              "settings")
         t = time.perf_counter()
-        tiles.write(output, encoding, progress.sub(0.95, 1.0))
+        job.write(output, progress.sub(0.95, 1.0))
         summary["timings"]["write"] = time.perf_counter() - t
-    summary.update(tiles.summary(grid))
-    summary["timings"].update(tiles.timings)
+    summary.update(job.summary())
+    summary["timings"].update(job.timings)
     if encoding.normalize != "none":
         summary["stretch"] = encoding.limits
     summary["timings"]["total"] = time.perf_counter() - t_start
@@ -101,11 +100,35 @@ def rasterize_pointcloud(paths, output, *, reference=None, cell_size=None, exten
     return summary
 
 
-def _gap_cells(max_gap, unit, grid):
-    if unit not in ("cells", "m"):
-        raise InputError(f"gap_unit {unit!r} must be 'cells' or 'm'")
+@dataclass(frozen=True)
+class _Settings:
+    ground: str
+    csf: object          # CsfParams
+    statistic: str
+    max_filter: int
+    chunk_size: int
+    gap: int = 0         # cells
+
+
+def _settings(ground, csf_params, statistic, max_gap, gap_unit, max_filter, chunk_size):
+    """Check the options that need no input file, before any is opened."""
+    if gap_unit not in ("cells", "m"):
+        raise InputError(f"gap_unit {gap_unit!r} must be 'cells' or 'm'")
     if max_gap is None or not max_gap >= 0:
         raise InputError(f"max_gap {max_gap!r} must be >= 0")
+    if ground not in METHODS:
+        raise InputError(f"ground {ground!r} is not one of {list(METHODS)}")
+    if statistic not in STATISTICS:
+        raise InputError(f"statistic {statistic!r} is not one of {list(STATISTICS)}")
+    if not (isinstance(max_filter, int) and max_filter >= 0
+            and (max_filter <= 1 or max_filter % 2)):
+        raise InputError(f"max_filter {max_filter!r} must be 0, 1 or an odd number of pixels")
+    if not (isinstance(chunk_size, int) and chunk_size > 0):
+        raise InputError(f"chunk_size {chunk_size!r} must be a positive number of points")
+    return _Settings(ground, make_csf_params(csf_params), statistic, max_filter, chunk_size)
+
+
+def _gap_cells(max_gap, unit, grid):
     return int(round(max_gap if unit == "cells" else max_gap / min(grid.dx, grid.dy)))
 
 
@@ -114,21 +137,25 @@ def _grid_dict(grid):
             "height": grid.height, "geotransform": list(grid.geotransform)}
 
 
-def _spill(infos, store, ground, chunk_size, progress):
+def _spill(infos, store, settings, progress):
     """Pass 1: read the files that reach the grid, keep the usable points, tile them."""
     reach = _expanded(store.layout.grid.bounds, store.layout.reach)
     wanted = [i for i in infos if _touches(i.bounds, reach)]
+    by_class = settings.ground == "classification"
     total = sum(i.point_count for i in wanted)
     read = kept = 0
     progress.step(0.0)
     for info in wanted:
-        for points in read_points(info.path, chunk_size, ground == "classification"):
+        for points in read_points(info.path, settings.chunk_size, need_ground_class=by_class):
             keep = usable(points)
-            if ground == "classification":
+            if by_class:
                 keep &= is_ground_class(points)
-            store.add(points.x[keep], points.y[keep], points.z[keep], points.intensity[keep])
+            fields = (points.x, points.y, points.z, points.intensity)
+            if not keep.all():      # copy only when a point goes
+                fields = [f[keep] for f in fields]
+            store.add(*fields)
             read += len(points)
-            kept += int(np.count_nonzero(keep))
+            kept += len(fields[0])
             progress.step(read / total)
     return {"points_read": read, "points_used": kept,
             "files_skipped": [i.path for i in infos if i not in wanted]}
@@ -143,43 +170,43 @@ def _touches(a, b):
 
 
 class _TileJob:
-    """Pass 2 and 3 over the tiles that hold points, with their running totals."""
+    """Passes 2 and 3 over the tiles that hold points, with their running totals."""
 
-    def __init__(self, store, layout, ground, params, statistic, gap, max_filter, chunk_size,
-                 encoding, folder):
-        self.store, self.layout, self.ground, self.params = store, layout, ground, params
-        self.statistic, self.gap, self.max_filter = statistic, gap, max_filter
-        self.chunk_size, self.encoding, self.folder = chunk_size, encoding, folder
+    def __init__(self, store, settings, encoding, folder):
+        self.store, self.layout, self.settings = store, store.layout, settings
+        self.encoding, self.folder = encoding, folder
         self.tiles = sorted(store.counts)
         self.ground_points = self.data_cells = self.filled_cells = 0
         self.timings = {"ground": 0.0, "binning": 0.0, "fill": 0.0}
 
     def run(self, progress):
-        total = sum(self.store.counts.values())
-        done = 0
+        """Pass 2: every tile's core raster, kept on disk (and observed, for a stretch)."""
+        counts = self.store.counts
+        total, done = sum(counts.values()), 0
         progress.step(0.0)
         for tile in self.tiles:
-            values, counts = self._raster(tile, progress.sub(done / total,
-                                                             (done + self.store.counts[tile])
-                                                             / total))
+            values, cell_counts = self._raster(
+                tile, progress.sub(done / total, (done + counts[tile]) / total))
             np.save(self._path(tile, "values"), values)
-            np.save(self._path(tile, "counts"), counts)
+            np.save(self._path(tile, "counts"), cell_counts)
             self.store.remove(tile)
-            done += self.store.counts[tile]
+            done += counts[tile]
             progress.step(done / total)
 
-    def write(self, output, encoding, progress):
-        with RasterWriter(output, self.layout.grid, bands=2, dtype=encoding.dtype,
-                          nodata=encoding.nodata, band_names=BAND_NAMES,
-                          options=GTIFF_OPTIONS) as writer:
+    def write(self, output, progress):
+        """Pass 3: the GeoTIFF, tile by tile (GDAL fills the tiles without points)."""
+        enc = self.encoding
+        with RasterWriter(output, self.layout.grid, bands=2, dtype=enc.dtype,
+                          nodata=enc.nodata, band_names=BAND_NAMES) as writer:
             for k, tile in enumerate(self.tiles):
                 col0, row0, _, _ = self.layout.core(tile)
                 values = np.load(self._path(tile, "values"))
                 counts = np.load(self._path(tile, "counts"))
-                writer.write(np.stack(encoding.encode(values, counts)), col0, row0)
+                writer.write(np.stack(enc.encode(values, counts)), col0, row0)
                 progress.step((k + 1) / len(self.tiles))
 
-    def summary(self, grid):
+    def summary(self):
+        grid = self.layout.grid
         cells = grid.width * grid.height
         return {"ground_points": self.ground_points, "tiles": len(self.tiles),
                 "cells": cells, "cells_with_data": self.data_cells,
@@ -191,43 +218,46 @@ class _TileJob:
         col0, row0, cols, rows = self.layout.core(tile)
         h = self.layout.halo
         t = time.perf_counter()
-        cloth = self._cloth(tile, cols, rows) if self.ground == "csf" else None
+        cloth = self._cloth(tile, cols, rows) if self.settings.ground == "csf" else None
         self.timings["ground"] += time.perf_counter() - t
         values, counts = self._bin(tile, cloth, (rows + 2 * h, cols + 2 * h), progress)
         t = time.perf_counter()
         has = counts > 0
-        values, filled = tin_fill(values, has, self.gap, origin=(row0 - h, col0 - h))
+        values, filled = tin_fill(values, has, self.settings.gap, origin=(row0 - h, col0 - h))
         self.timings["fill"] += time.perf_counter() - t
         core = np.s_[h:h + rows, h:h + cols]
+        self.ground_points += int(counts[core].sum())
         self.data_cells += int(np.count_nonzero(has[core]))
         self.filled_cells += int(np.count_nonzero(filled[core]))
         self.encoding.observe(values[core])
-        return apply_max_filter(values, self.max_filter)[core], counts[core]
+        return apply_max_filter(values, self.settings.max_filter)[core], counts[core]
 
     def _cloth(self, tile, cols, rows):
-        """The tile's cloth, simulated on the lowest point of every half-node cell."""
+        """The tile's ground filter, fitted to all its points (core and reach)."""
         g, reach = self.layout.grid, self.layout.reach
-        lowest = LowestPoints(-reach, -reach, cols * g.dx + reach, rows * g.dy + reach,
-                              self.params.cloth_resolution / 2)
-        for rec in self.store.read(tile, self.chunk_size):
-            lowest.add(rec["x"], rec["y"], rec["z"])
-        return Cloth.simulate(lowest.points(), self.params)
+        csf = CsfTile(-reach, -reach, cols * g.dx + reach, rows * g.dy + reach,
+                      self.settings.csf)
+        for rec in self.store.read(tile, self.settings.chunk_size):
+            csf.add(rec["x"], rec["y"], rec["z"])
+        csf.fit()
+        return csf
 
     def _bin(self, tile, cloth, shape, progress):
+        """Accumulate the tile's ground points over its window (core + halo)."""
         g, h = self.layout.grid, self.layout.halo
-        acc = accumulator(self.statistic, shape)
+        acc = accumulator(self.settings.statistic, shape)
         n, done = self.store.counts[tile], 0
-        for rec in self.store.read(tile, self.chunk_size):
+        for rec in self.store.read(tile, self.settings.chunk_size):
             t = time.perf_counter()
             done += len(rec)
             x, y = rec["x"].astype(np.float64), rec["y"].astype(np.float64)
             if cloth is not None:
-                keep = np.flatnonzero(cloth_ground(cloth, x, y, rec["z"], self.params))
+                keep = np.flatnonzero(cloth.is_ground(x, y, rec["z"]))
                 x, y, rec = x[keep], y[keep], rec[keep]
             self.timings["ground"] += time.perf_counter() - t
             t = time.perf_counter()
             # float32 storage puts a point lying exactly on a cell edge (LAS coordinates are
-            # quantized) a hair either side of it; EDGE pushes it to the cell it starts
+            # quantized) a hair either side of it; EDGE sends it to the cell it starts
             col = np.floor(x / g.dx + EDGE).astype(np.int64) + h
             row = np.floor(y / g.dy + EDGE).astype(np.int64) + h
             inside = np.flatnonzero((col >= 0) & (col < shape[1]) & (row >= 0)
@@ -235,10 +265,7 @@ class _TileJob:
             acc.add(row[inside] * shape[1] + col[inside], rec["intensity"][inside])
             self.timings["binning"] += time.perf_counter() - t
             progress.step(done / n)
-        values, counts = acc.result()
-        h_ = np.s_[h:shape[0] - h, h:shape[1] - h]
-        self.ground_points += int(counts[h_].sum())
-        return values, counts
+        return acc.result()
 
     def _path(self, tile, what):
         return os.path.join(self.folder, f"{what}_{tile}.npy")

@@ -28,10 +28,11 @@ class TileLayout:
 
     @classmethod
     def make(cls, grid, size, halo, reach):
-        """A layout whose tiles are big enough that a point lands in at most 2×2 of them
-        (a tile at least 2·reach wide)."""
+        """A layout whose tiles are at least three reaches wide: a point then lands in at
+        most 2×2 tiles, and the ground filter sees enough around each core (with a 5 m
+        reach, 10 m cores already lose ground under trees; 15 m ones do not)."""
         reach = max(reach, halo * max(grid.dx, grid.dy))
-        size = max(size, math.ceil(2 * reach / grid.dx), math.ceil(2 * reach / grid.dy))
+        size = max(size, math.ceil(3 * reach / grid.dx), math.ceil(3 * reach / grid.dy))
         return cls(grid, size, halo, reach)
 
     @property
@@ -62,13 +63,17 @@ class TileLayout:
         """(point index, tile id) pairs: every tile whose core + reach holds each point."""
         g = self.grid
         col, row = g.to_pixel(x, y)
-        rx, ry = self.reach / g.dx, self.reach / g.dy
+        # whole cells are precise enough here: the reach is a margin, one cell more is fine
+        rx, ry = math.ceil(self.reach / g.dx) + 1, math.ceil(self.reach / g.dy) + 1
         inside = np.flatnonzero((col >= -rx) & (col < g.width + rx)
                                 & (row >= -ry) & (row < g.height + ry))
-        col, row = col[inside], row[inside]
+        col = np.floor(col[inside]).astype(np.int64)
+        row = np.floor(row[inside]).astype(np.int64)
         x_lo, x_hi = self._span(col, rx, self.nx)
         y_lo, y_hi = self._span(row, ry, self.ny)
         two_x, two_y = x_hi != x_lo, y_hi != y_lo
+        if not (two_x.any() or two_y.any()):       # the common case: no point near an edge
+            return inside, y_lo * self.nx + x_lo
         both = two_x & two_y
         index = np.concatenate([inside, inside[two_x], inside[two_y], inside[both]])
         tx = np.concatenate([x_lo, x_hi[two_x], x_lo[two_y], x_hi[both]])
@@ -76,8 +81,8 @@ class TileLayout:
         return index, ty * self.nx + tx
 
     def _span(self, pos, reach, count):
-        lo = np.clip(np.floor((pos - reach) / self.size), 0, count - 1).astype(np.int64)
-        hi = np.clip(np.floor((pos + reach) / self.size), 0, count - 1).astype(np.int64)
+        lo = np.maximum((pos - reach) // self.size, 0)
+        hi = np.minimum((pos + reach) // self.size, count - 1)
         return lo, hi
 
 
@@ -91,6 +96,12 @@ class TileStore:
     def add(self, x, y, z, intensity):
         """Append points (map coordinates) to the tiles they belong to."""
         index, tile = self.layout.assign(x, y)
+        present = np.flatnonzero(np.bincount(tile))
+        if len(present) == 0:
+            return
+        if len(present) == 1:      # a chunk of a drive mostly lies in one tile: no sort
+            self._append(int(present[0]), x, y, z, intensity, index)
+            return
         order = np.argsort(tile, kind="stable")
         index, tile = index[order], tile[order]
         starts = np.flatnonzero(np.r_[True, tile[1:] != tile[:-1]])

@@ -152,8 +152,11 @@ def _free_stretches(lay, margin):
 
 
 def _add(lay, name, geom, rng, color="white"):
-    geom = geom.intersection(box(*lay.bounds))  # arms may run past the scene's edge
-    if geom.is_empty or geom.area < 0.02:
+    scene = box(*lay.bounds)
+    if not geom.intersects(scene):
+        return
+    geom = geom.intersection(scene)  # arms may run past the scene's edge
+    if geom.area < 0.02:
         return
     lay.markings.append(Marking(class_id(name), geom, float(rng.uniform(0.0, 0.45)), color))
 
@@ -293,16 +296,17 @@ def _furniture(lay, rng):
         for a, b in _free_stretches(lay, HALF_ROAD + SIDEWALK_W + 0.6):
             lay.walls.append(Box((a + b) / 2, wall_y + side * 2.0, b - a, 4.0,
                                  rng.uniform(6, 15), 0.0, "wall", (160, 150, 140)))
+        near_int = lambda x: any(abs(x - cx) < HALF_ROAD + SIDEWALK_W + 1  # noqa: E731
+                                 for cx in lay.intersections)
         tx = x0 + rng.uniform(2, 6)
         while tx < x1:
-            near_int = any(abs(tx - cx) < HALF_ROAD + SIDEWALK_W + 1 for cx in lay.intersections)
-            if not near_int:
+            if not near_int(tx):
                 ty = ry + side * (HALF_ROAD + 1.2)
                 lay.trees.append(Tree(tx, ty, 0.15, rng.uniform(2.0, 3.2), rng.uniform(4.5, 6.0)))
             tx += rng.uniform(7, 11)
         px = x0 + rng.uniform(10, 20)
         while px < x1:
-            if all(abs(px - t.x) > 1.5 for t in lay.trees):
+            if not near_int(px) and all(abs(px - t.x) > 1.5 for t in lay.trees):
                 lay.poles.append(Pole(px, ry + side * (HALF_ROAD + 0.5), 0.12, 8.0))
             px += 25.0
 

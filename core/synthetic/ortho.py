@@ -14,7 +14,7 @@ coordinates (`noise.py`, evaluated on lattice nodes fixed to the global pixel gr
 pixel-scale grain and sensor noise, of the global pixel index.
 """
 import math
-from dataclasses import dataclass, replace
+from dataclasses import dataclass
 
 import cv2
 import numpy as np
@@ -114,7 +114,7 @@ class _Crown:
     x: float
     y: float
     radius: float
-    harmonics: list       # (k, cos part, sin part) of the outline's relative radius
+    harmonics: list       # (cos, sin) parts of the outline's radius, k = 1, 2, ...
     color: np.ndarray
     outline: object       # polygon of the crown's edge
 
@@ -132,6 +132,7 @@ class _Plan:
     crowns: list
     cars: list            # (Box, front sign along its length axis)
     car_feet: list
+    car_contacts: list    # the ground a car darkens right around it
     building_shadows: list
     tree_shadows: list
     small_shadows: list
@@ -155,6 +156,7 @@ def _plan(layout, grid, seed):
         grain=_Grain(seed, 0.6, specks=2.0), noise=_Grain(seed + 1, 0.6),
         leaves=_Grain(seed + 2, max(0.6, 0.04 / grid.dx)),
         lots=lots, crowns=crowns, cars=cars, car_feet=feet,
+        car_contacts=[f.buffer(0.05) for f in feet],
         building_shadows=[_prism_shadow(_footprint(lot), lot.height) for lot in lots],
         tree_shadows=[s for t, c in zip(layout.trees, crowns) for s in _tree_shadow(t, c)],
         small_shadows=[_car_shadow(f, c.height) for f, (c, _) in zip(feet, cars)]
@@ -251,7 +253,9 @@ def _car_shadow(foot, height):
 
 
 def _crown(tree, rng):
-    harmonics = [(k, *rng.normal(0.0, 0.09 / math.sqrt(k), 2)) for k in range(2, 7)]
+    # outline harmonics k = 1..6 of the relative radius; k = 1 would only move the crown
+    harmonics = [(0.0, 0.0)] + [tuple(rng.normal(0.0, 0.09 / math.sqrt(k), 2))
+                                for k in range(2, 7)]
     color = np.array(CROWN_RGB[rng.integers(len(CROWN_RGB))], np.float32) * rng.uniform(0.9, 1.1)
     angles = np.linspace(0.0, 2 * math.pi, 73)[:-1]
     radius = tree.crown_r * _crown_profile(harmonics, np.cos(angles), np.sin(angles))
@@ -263,13 +267,10 @@ def _crown(tree, rng):
 def _crown_profile(harmonics, c, s):
     """Relative crown radius in the direction (c, s) = (cos θ, sin θ), by multiplication only."""
     out = np.ones_like(c)
-    ck, sk = c, s
-    for k in range(1, max(h[0] for h in harmonics) + 1):
-        if k > 1:
-            ck, sk = ck * c - sk * s, sk * c + ck * s   # cos kθ, sin kθ
-        for kk, a, b in harmonics:
-            if kk == k:
-                out = out + a * ck + b * sk
+    ck, sk = np.ones_like(c), np.zeros_like(c)
+    for a, b in harmonics:
+        ck, sk = ck * c - sk * s, sk * c + ck * s   # cos kθ, sin kθ for the next k
+        out += a * ck + b * sk
     return np.clip(out, 0.6, 1.4)
 
 
@@ -439,66 +440,12 @@ def _periodic_noise(rng, n, blur_px):
 
 def _soft(plan, win, geoms, sigma):
     """uint8 coverage (255 = full) of `geoms`, edges softened by a Gaussian of `sigma` metres."""
-    mask = _burn(plan, win, [(g, 255) for g in geoms])
+    mask = burn(win.grid, [(g, 255) for g in geoms])
     s = sigma / plan.grid.dx
     if s > 0.3 and mask.any():
         r = int(math.ceil(3 * s))
         mask = cv2.GaussianBlur(mask, (2 * r + 1, 2 * r + 1), s)
     return mask
-
-
-def _burn(plan, win, items, dtype=np.uint8):
-    """burn() into the window, giving a pixel the same value wherever the window lies.
-
-    OpenCV's polygon fill shifts slanted edges by a pixel depending on where the fill box is
-    clipped, so each geometry is filled on its own whole pixel box of the global grid and the
-    part inside the window is pasted in; later items paint over earlier ones, as in burn().
-    """
-    out = np.zeros((win.rows.size, win.cols.size), dtype)
-    for geom, value in items:
-        own = _own_box(plan.grid, geom.bounds)
-        paste = _paste_slices(win, own)
-        if paste is not None:
-            mask = burn(plan.grid.window(*own), [(geom, value)], dtype)
-            dst, src = paste
-            np.copyto(out[dst], mask[src], where=mask[src] > 0)
-    return out
-
-
-def _paint_rasters(plan, win):
-    """paint_rasters() of the window, marking by marking on their own pixel boxes (see _burn)."""
-    cover = np.zeros((win.rows.size, win.cols.size), np.float32)
-    colour = np.zeros(cover.shape, np.uint8)
-    for marking in plan.layout.markings:
-        own = _own_box(plan.grid, marking.geometry.bounds)
-        paste = _paste_slices(win, own)
-        if paste is not None:
-            one = replace(plan.layout, markings=[marking])
-            m_cover, m_colour = paint_rasters(one, plan.grid.window(*own), plan.seed)
-            dst, src = paste
-            painted = m_colour[src] > 0
-            np.copyto(cover[dst], m_cover[src], where=painted)
-            np.copyto(colour[dst], m_colour[src], where=painted)
-    return cover, colour
-
-
-def _own_box(grid, bounds):
-    """(col0, row0, cols, rows) of the global pixels around bounds, with a pixel to spare."""
-    (c0, c1), (r1, r0) = grid.to_pixel([bounds[0], bounds[2]], [bounds[1], bounds[3]])
-    col0, row0 = math.floor(c0) - 1, math.floor(r0) - 1
-    return col0, row0, math.ceil(c1) + 1 - col0, math.ceil(r1) + 1 - row0
-
-
-def _paste_slices(win, own):
-    """(window slices, own-box slices) of where a pixel box overlaps the window, or None."""
-    col0, row0, cols, rows = own
-    c_lo, c_hi = max(col0, win.cols[0]), min(col0 + cols, win.cols[-1] + 1)
-    r_lo, r_hi = max(row0, win.rows[0]), min(row0 + rows, win.rows[-1] + 1)
-    if c_lo >= c_hi or r_lo >= r_hi:
-        return None
-    dst = (slice(r_lo - win.rows[0], r_hi - win.rows[0]),
-           slice(c_lo - win.cols[0], c_hi - win.cols[0]))
-    return dst, (slice(r_lo - row0, r_hi - row0), slice(c_lo - col0, c_hi - col0))
 
 
 @dataclass
@@ -558,7 +505,7 @@ def _ground(plan, win, f):
     mat = np.full(d.shape, PAVER, np.uint8)
     mat[road] = ASPHALT
     mat[kerb] = KERB
-    mat[_burn(plan, win, [(g, 1) for g in plan.pits]) > 0] = SOIL
+    mat[burn(win.grid, [(g, 1) for g in plan.pits]) > 0] = SOIL
     local = _paver_tone(plan, win)
     np.copyto(local, _asphalt_tone(plan, win, f, d_main), where=road)
     r, c, tone = _kerb_tone(win, d_main, d_side, kerb)
@@ -592,10 +539,10 @@ def _asphalt_tone(plan, win, f, d_main):
     patches = [(poly, i + 1) for i, (poly, _) in enumerate(lay.patches)
                if not poly.is_empty and _hits(win, poly)]
     if patches:
-        ids = _burn(plan, win, patches, np.uint16)
+        ids = burn(win.grid, patches, np.uint16)
         factor = np.array([1.0] + [1 + 1.6 * t for _, t in lay.patches], np.float32)
         wear *= factor[ids]
-        edges = _burn(plan, win, [(plan.patch_edges[i - 1], 1) for _, i in patches])
+        edges = burn(win.grid, [(plan.patch_edges[i - 1], 1) for _, i in patches])
         wear[edges > 0] *= 0.8
     return wear
 
@@ -655,7 +602,7 @@ def _kerb_tone(win, d_main, d_side, kerb):
 
 def _paint(plan, win, f, img):
     """Markings: paint colour blended over the ground by what is left of the paint."""
-    cover, colour = _paint_rasters(plan, win)
+    cover, colour = paint_rasters(plan.layout, win.grid, plan.seed)
     r, c = np.nonzero(colour)
     dirt = 0.9 + 0.12 * f.meso[r, c] - 0.08 * f.macro[r, c] + 0.035 * f.grain[r, c]
     a = cover[r, c][:, None]
@@ -664,7 +611,7 @@ def _paint(plan, win, f, img):
 
 def _cracks(plan, win, img):
     """Cracks run through asphalt and paint alike: a tar-darkened band around a dark core."""
-    ids = _burn(plan, win, [(g, 1) for g in plan.crack_bands]
+    ids = burn(win.grid, [(g, 1) for g in plan.crack_bands]
                 + [(g, 2) for g in plan.crack_cores])
     r, c = np.nonzero(ids)
     img[r, c] *= np.array([1.0, 0.9, 0.58], np.float32)[ids[r, c]][:, None]
@@ -672,7 +619,7 @@ def _cracks(plan, win, img):
 
 def _contact_shadows(plan, win, img):
     """The dark ground right under and around a car (ambient occlusion)."""
-    ao = _soft(plan, win, [g.buffer(0.05) for g in plan.car_feet], SIGMAS["contact"])
+    ao = _soft(plan, win, plan.car_contacts, SIGMAS["contact"])
     r, c = np.nonzero(ao)
     img[r, c] *= (1 - ao[r, c] * np.float32(0.55 / 255))[:, None]
 
@@ -744,7 +691,7 @@ def _roofs(plan, win, f, img):
     if not lots:
         return
     clutter = [item for lot in lots for item in lot.clutter]
-    cids = _burn(plan, win, [(g, i + 1) for i, (g, _) in enumerate(clutter)], np.uint16)
+    cids = burn(win.grid, [(g, i + 1) for i, (g, _) in enumerate(clutter)], np.uint16)
     table = np.array([(0, 0, 0)] + [rgb for _, rgb in clutter], np.float32)
     # shadows may fall from the clutter of a lot beyond the window onto a lot inside it
     shade = _soft(plan, win, [s for lot in plan.lots for s in lot.clutter_shadows],
@@ -755,12 +702,21 @@ def _roofs(plan, win, f, img):
             continue
         tone = 1 + 0.26 * (f.macro[sl] - 0.5) + 0.18 * (f.mid[sl] - 0.5)
         tone += 0.06 * (f.meso[sl] - 0.5) + 0.045 * f.grain[sl]
+        tone *= _roof_grime(win, sl, lot.roof.bounds)
         ribs = _ribs(win.xs[sl[1]])[None, :] if lot.corrugated else np.float32(1)
         rgb = np.asarray(lot.color, np.float32) * (tone * ribs)[..., None]
         items = cids[sl] > 0
         rgb[items] = table[cids[sl][items]] * tone[items][:, None]
         _darken(rgb, shade[sl])
         img[sl] = rgb
+
+
+def _roof_grime(win, sl, bounds):
+    """Dirt gathers in the metre of roof next to the parapet, where rain water stands."""
+    xa, ya, xb, yb = bounds
+    xs, ys = win.xs[sl[1]], win.ys[sl[0]]
+    edge = np.minimum(np.minimum(xs - xa, xb - xs)[None, :], np.minimum(ys - ya, yb - ys)[:, None])
+    return (1 - 0.12 * np.clip(1.2 - edge, 0, 1)).astype(np.float32)
 
 
 def _ribs(x):
@@ -813,7 +769,7 @@ def _tree_crown(plan, win, crown, f, img):
 
 
 def _poles(plan, win, img):
-    ids = _burn(plan, win, plan.pole_parts)
+    ids = burn(win.grid, plan.pole_parts)
     r, c = np.nonzero(ids)
     img[r, c] = POLE_RGB[ids[r, c]]
 

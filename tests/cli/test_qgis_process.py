@@ -28,3 +28,22 @@ def test_bad_parameter_exits_non_zero(qgis_process, tmp_path):
                                  f"OUTPUT_FOLDER={tmp_path / 'x'}")
     assert code != 0
     assert not (tmp_path / "x" / "ortho.tif").exists()
+
+
+def test_rasterize_real_data_through_qgis_process(qgis_process, realdata, tmp_path):
+    """The six IGN tiles on the grid of the IGN ortho, as a batch user would run it."""
+    from osgeo import gdal
+
+    tiles = sorted((realdata / "laz").glob("*.laz"))
+    ortho = realdata / "test_data_rgb.tif"
+    args = [f"POINTCLOUDS={t}" for t in tiles]
+    code, doc, out, err = qgis_process(
+        "--json", "run", "semreg:rasterizepointcloud", "--", *args, f"REFERENCE={ortho}",
+        "GROUND=1", f"OUTPUT={tmp_path / 'ign.tif'}")
+    assert code == 0, err
+    res, ref = gdal.Open(doc["results"]["OUTPUT"]), gdal.Open(str(ortho))
+    g, r = res.GetGeoTransform(), ref.GetGeoTransform()
+    assert g[1] == r[1] and g[5] == r[5]
+    for offset in ((g[0] - r[0]) / r[1], (g[3] - r[3]) / r[5]):  # whole pixels apart
+        assert abs(offset - round(offset)) < 1e-6
+    assert doc["results"]["GROUND_POINTS"] > 10_000

@@ -3,6 +3,7 @@ import os
 import numpy as np
 import pytest
 from osgeo import gdal
+from shapely.geometry import Point
 from shapely.ops import unary_union
 
 from semantic_registration.core.errors import Cancelled, InputError
@@ -55,7 +56,7 @@ def test_sunlit_paint_is_bright_and_keeps_its_colour(layout, ortho):
     visible = ~_mask(grid, [hidden])
     # one pixel in from the paint's edge, where the optical blur mixes in asphalt
     paint = {c: _mask(grid, [m.geometry.buffer(-CELL) for m in layout.markings if m.color == c])
-             & visible for c in ("white", "yellow", "red")}
+             & visible for c in ("white", "yellow")}
     asphalt = (_mask(grid, [layout.carriageway])
                & ~_mask(grid, [m.geometry.buffer(0.3) for m in layout.markings]) & visible)
     lum = _luminance(rgb)
@@ -63,8 +64,18 @@ def test_sunlit_paint_is_bright_and_keeps_its_colour(layout, ortho):
     assert lum[paint["white"]].mean() >= 1.8 * lum[asphalt].mean()
     red, green, blue = (rgb[b][paint["yellow"]].mean() for b in range(3))
     assert red > 1.5 * blue and green > 1.3 * blue
-    red, green, blue = (rgb[b][paint["red"]].mean() for b in range(3))
-    assert red > 1.4 * green and red > 1.4 * blue
+
+
+def test_red_kerb_line_stays_red_in_the_buildings_shadow(tmp_path):
+    # the no-parking line runs along the shaded kerb, away from intersections: a longer road
+    layout = make_layout(4, length=80)
+    grid = render_ortho(layout, tmp_path / "red.tif", cell=CELL, seed=4)
+    rgb = gdal.Open(str(tmp_path / "red.tif")).ReadAsArray().astype(float)
+    red = (_mask(grid, [m.geometry.buffer(-0.03) for m in layout.markings if m.color == "red"])
+           & ~_mask(grid, [covered_area(layout, 4).buffer(0.2)]))
+    assert red.sum() > 300
+    r, g, b = (rgb[k][red].mean() for k in range(3))
+    assert r > 1.4 * g and r > 1.4 * b
 
 
 def test_shadows_cross_markings_and_darken_the_paint(layout, ortho):
@@ -79,21 +90,24 @@ def test_shadows_cross_markings_and_darken_the_paint(layout, ortho):
     assert lum[white & deep].mean() < 0.6 * lum[white & sunny].mean()
 
 
-def test_cars_and_crowns_hide_the_paint_under_them(layout, ortho):
+def test_dark_cars_hide_the_paint_under_them(layout, ortho):
     _, grid, rgb = ortho
     lum = _luminance(rgb.astype(float))
     white = _mask(grid, [m.geometry.buffer(-CELL) for m in layout.markings if m.color == "white"])
-    dark_cars = [c.footprint().buffer(-0.3) for c in layout.ortho_cars if sum(c.color) < 200]
-    crowns = [unary_union([m.geometry for m in layout.markings]).intersection(
-        _crown_core(t)) for t in layout.trees]
-    under = (_mask(grid, dark_cars) | _mask(grid, crowns)) & white
-    assert under.sum() > 50
-    assert lum[under].mean() < 110
+    dark_cars = _mask(grid, [c.footprint().buffer(-0.3) for c in layout.ortho_cars
+                             if sum(c.color) < 300])
+    sunny = white & ~_mask(grid, [shadow_area(layout, 2).buffer(0.2),
+                                  covered_area(layout, 2).buffer(0.2)])
+    assert (white & dark_cars).sum() > 200
+    assert lum[white & dark_cars].mean() < 0.6 * lum[sunny].mean()
 
 
-def _crown_core(tree):
-    from shapely.geometry import Point
-    return Point(tree.x, tree.y).buffer(0.5 * tree.crown_r)
+def test_tree_crowns_are_green_over_the_sidewalk(layout, ortho):
+    _, grid, rgb = ortho
+    # the crown is opaque this far in, whatever its ragged outline does (_crown_profile >= 0.6)
+    cores = _mask(grid, [Point(t.x, t.y).buffer(0.6 * t.crown_r - 0.4) for t in layout.trees])
+    red, green, blue = (rgb[b][cores].astype(float).mean() for b in range(3))
+    assert green > 1.15 * red and green > 1.3 * blue and green < 160
 
 
 def test_tiles_join_without_seams(layout, tmp_path):
@@ -123,8 +137,10 @@ def test_cancel_raises_and_leaves_no_file(layout, tmp_path):
 
 def test_progress_reaches_the_end_once_per_tile(layout, tmp_path):
     seen = []
-    render_ortho(layout, tmp_path / "p.tif", cell=0.1, tile=128, progress=Progress(seen.append))
-    assert seen == sorted(seen) and seen[-1] == 100.0 and len(seen) == 4 * 2 + 1
+    grid = render_ortho(layout, tmp_path / "p.tif", cell=0.1, tile=128,
+                        progress=Progress(seen.append))
+    tiles = -(-grid.width // 128) * -(-grid.height // 128)
+    assert seen == sorted(seen) and seen[-1] == 100.0 and len(seen) == tiles + 1
 
 
 def test_bad_cell_is_an_input_error(layout, tmp_path):

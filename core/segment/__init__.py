@@ -1,0 +1,5 @@
+"""Stage 2: road-marking segmentation (classical or ONNX) and training-data export."""
+from .stage import METHODS, SENSORS, segment_markings
+from .training import export_training_tiles
+
+__all__ = ["METHODS", "SENSORS", "segment_markings", "export_training_tiles"]

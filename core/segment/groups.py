@@ -1,0 +1,97 @@
+"""Markings made of several parts: crossings (rows of equal stripes or squares) and lines that
+belong together (double lines, fragments of one line)."""
+import math
+
+import numpy as np
+
+ANGLE_TOL = math.radians(10.0)     # stripes of one crossing are parallel to this
+LINE_ANGLE_TOL = math.radians(3.0)
+
+
+def angle_diff(a, b):
+    """Difference of two undirected angles, in [0, π/2]."""
+    d = abs(a - b) % math.pi
+    return min(d, math.pi - d)
+
+
+def stripe_groups(bars, min_members=3):
+    """Groups (lists of indices) of parallel, similar bars side by side at a regular pitch."""
+    def linked(a, b):
+        if angle_diff(a.angle, b.angle) > ANGLE_TOL:
+            return False
+        if not (0.4 <= a.length / b.length <= 2.5 and 0.6 <= a.width / b.width <= 1.6):
+            return False
+        d = np.subtract(b.centre, a.centre)
+        along, across = abs(d @ a.axis), abs(d @ a.normal)
+        w = (a.width + b.width) / 2
+        return along < 0.5 * max(a.length, b.length) and 1.2 * w <= across <= max(4 * w, 1.5)
+    return _groups(bars, linked, min_members)
+
+
+def square_groups(squares, min_members=3):
+    """Groups of similar squares in rows (a bicycle crossing's two rows make one group)."""
+    def linked(a, b):
+        if not 0.6 <= a.length / b.length <= 1.6:
+            return False
+        size = (a.length + b.length) / 2
+        return 1.5 * size <= math.dist(a.centre, b.centre) <= 4.5 * size
+    return _groups(squares, linked, min_members)
+
+
+def double_lines(lines):
+    """Pairs (i, j) of long parallel lines 0.15–0.6 m apart that run side by side."""
+    pairs = []
+    for i, a in enumerate(lines):
+        for j in range(i + 1, len(lines)):
+            b = lines[j]
+            if angle_diff(a.angle, b.angle) > LINE_ANGLE_TOL:
+                continue
+            d = np.subtract(b.centre, a.centre)
+            if not 0.15 <= abs(d @ a.normal) <= 0.6:
+                continue
+            if _overlap(a, b, d @ a.axis) >= 0.5 * min(a.length, b.length):
+                pairs.append((i, j))
+    return pairs
+
+
+def line_chains(lines, max_gap):
+    """Groups of lines on one axis with gaps of at most `max_gap` m (single lines included)."""
+    def linked(a, b):
+        if angle_diff(a.angle, b.angle) > LINE_ANGLE_TOL * 2:
+            return False
+        longer = a if a.length >= b.length else b
+        d = np.subtract(b.centre, a.centre)
+        if abs(d @ longer.normal) > 0.1 + (a.width + b.width) / 2:
+            return False
+        return abs(d @ longer.axis) - (a.length + b.length) / 2 <= max_gap
+    return _groups(lines, linked, 1, reach=lambda it: it.length / 2 + max_gap)
+
+
+def _overlap(a, b, shift):
+    lo = max(-a.length / 2, shift - b.length / 2)
+    hi = min(a.length / 2, shift + b.length / 2)
+    return hi - lo
+
+
+def _groups(items, linked, min_members, reach=None):
+    """Connected groups of at least `min_members` under the pairwise relation `linked`."""
+    parent = list(range(len(items)))
+
+    def root(i):
+        while parent[i] != i:
+            parent[i] = parent[parent[i]]
+            i = parent[i]
+        return i
+
+    centres = np.array([it.centre for it in items]).reshape(-1, 2)
+    reach = reach or (lambda it: max(it.length, 1.5) * 4.5)
+    far = max((reach(it) for it in items), default=0)
+    for i in range(len(items)):
+        near = np.nonzero(np.abs(centres - centres[i]).max(axis=1) <= reach(items[i]) + far)[0]
+        for j in near[near > i]:
+            if linked(items[i], items[j]):
+                parent[root(i)] = root(j)
+    out = {}
+    for i in range(len(items)):
+        out.setdefault(root(i), []).append(i)
+    return [g for g in out.values() if len(g) >= min_members]
