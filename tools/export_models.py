@@ -543,13 +543,14 @@ def name_dynamic_dims(model, role):
 
 
 def strip_trace_info(model):
-    """Drop the exporter's per-node stack traces and doc strings (a third of the file size)."""
+    """Drop the exporter's stack traces, notes and doc strings (a third of the file size)."""
     graph = model.graph
     for node in graph.node:
         del node.metadata_props[:]
         node.doc_string = ""
     for item in [*graph.value_info, *graph.input, *graph.output, *graph.initializer]:
         del item.metadata_props[:]
+    del graph.metadata_props[:]  # exporter notes in a run-dependent order
     graph.doc_string = ""
 
 

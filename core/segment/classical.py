@@ -1,45 +1,81 @@
-"""The training-free segmenter: paint extraction, decomposition of touching markings, rules."""
+"""The training-free segmenter (method "classical"), for UAV orthos and LiDAR intensity.
+
+Per window: (1) paint = thin strokes brighter than the road around them: a white top-hat of
+log brightness (extract.py; robust to shadows, uneven light and intensity falloff), minus
+pixels whose colour rules paint out (colour.py: green, blue, sun flecks in shade); (2) its
+connected parts are measured in metres (parts.py: minimum-area rectangle, fill, stroke width,
+holes, contrast against both sides, paint colour); (3) a part that fits no marking shape is
+split — by paint colour, around a box-shaped hole, by stroke width, along a straight run —
+and measured again; (4) rules name parts and groups of parts (shapes.py, groups.py,
+rules.py); (5) each kept part's edge is moved to its half-contrast level.
+
+How well it separates the 13 classes, measured by bench/bench_segment.py (IoU on three
+synthetic 80 m scenes at 2 cm, on the ground each sensor sees; ortho / MLS intensity):
+  pedestrian crossing 0.95 / 0.86, bicycle crossing 0.96 / 0.85, stop line 0.94 / 0.90,
+  straight arrow 0.80 / 0.58 (2.5 m² seen), straight+left 0.67 / 0.92, straight+right
+  0.87 / 0.83, left+right 0.98 / (not seen), dashed lane 0.61 / 0.82, waiting zone
+  0.87 / 0.55, directional restriction (double) line 0.96 / 0.74, speed-limit text
+  0.65 / 0.42, edge line 0.54 / 0.21, no-parking line 0.09 / 0.
+Background false positives: 4.6 % (ortho) and 6.2 % (intensity) of the marking area.
+Arrows lose their class when a car or a crown's shadow hides the head. Edge lines are long
+and mostly hidden by crowns and cars (the truth counts what is seen of them, the pieces
+between are short). No-parking lines are told by their red paint only: an intensity raster
+has no colour, so there they come out as edge lines (the nearest class), and in the ortho
+the red line touches the kerb and, in shade, is barely brighter than the asphalt. Kerb
+edges and parked cars' sills are the intensity raster's false positives; roof parapets and
+façade bands the ortho's.
+"""
 import math
 
 import cv2
 import numpy as np
 
-from .extract import brightness, paint_mask
+from .colour import not_paint, paint_hue
+from .extract import brightness, contrast_scale, paint_mask, se_pixels
 from .parts import find_parts, measure
 from .rules import classify
-from .shapes import BIG_HOLE, kind
+from .shapes import BAR_STROKE, BIG_HOLE, kind
 
 HALO_M = 8.0             # m of context around a window's core: the largest marking fits
 MIN_AREA = 0.02          # m²: smaller specks are noise
 MIN_CONTRAST = 0.3       # log ratio to the surround below which a white part is not paint
+MIXED = (0.15, 0.85)     # chromatic share of a part made of coloured and white paint
 SMALL_HOLE = 0.05        # m²: worn patches inside a marking smaller than this are filled
-SPLIT_WIDTH = 0.26       # m: opening diameter separating wide bars from thin lines
+SPLIT_WIDTH = 0.32       # m: opening diameter separating wide bars from thin lines
 ZONE_REACH = 0.35        # m: outline pixels of a box lie this close to its hole
+LINE_SHARE, BAR_SHARE = 0.5, 0.9   # of a part that is a line (a bar) with bits stuck on
+LINE_RUN = 1.0           # m: the straight run that tells a line from what touches it
+INTENSITY_EDGE = 0.75    # edge level in intensity rasters (see ClassicalSegmenter)
 EDGE_BAND = 2            # px either side of the detected edge that refinement may move
 BOX_DEPTH = 0.5          # m: the inside of a box reaches this far from its outline
 
 
 class ClassicalSegmenter:
-    """Callable on a window: (planes, valid, cell) → (classes, instances, table)."""
+    """Callable on a window: (planes, valid) → (classes, instances, table)."""
 
-    def __init__(self, cell):
+    def __init__(self, cell, sensor="ortho"):
         self.cell = cell
         self.halo = int(math.ceil(HALO_M / min(cell)))
+        # the rasterizer's maximum filter (3 px by default) fattens marks by a pixel a side:
+        # their edge in an intensity raster lies higher up the step
+        self.edge_level = INTENSITY_EDGE if sensor == "intensity" else 0.5
 
     def __call__(self, planes, valid):
         cell = self.cell
-        mask, contrast = paint_mask(planes, valid, min(cell))
+        hue = paint_hue(planes)
+        mask, contrast = paint_mask(planes, valid, min(cell),
+                                    not_paint(planes, hue, se_pixels(min(cell))))
         mask = _fill_small_holes(mask, SMALL_HOLE / (cell[0] * cell[1]))
-        with np.errstate(divide="ignore"):
-            logb = np.where(valid, np.log(np.maximum(brightness(planes), 1.0)), np.nan)
+        logb = np.where(valid, np.log(np.maximum(brightness(planes), 1.0)), np.nan)
         parts = []
-        for p in find_parts(mask, logb, planes, cell, MIN_AREA):
-            parts += _decompose(p, logb, planes, cell)
-        parts = [p for p in parts if p.contrast >= MIN_CONTRAST or p.colour != "white"]
+        for p in find_parts(mask, logb, hue, cell, MIN_AREA):
+            parts += _decompose(p, logb, hue, cell)
+        least = MIN_CONTRAST * contrast_scale(min(cell))
+        parts = [p for p in parts if p.contrast >= least or p.colour != "white"]
         markings = classify(parts, cell)
         for m in markings:
             for p in m.parts:
-                _refine_edge(p, contrast)
+                _refine_edge(p, contrast, self.edge_level)
         return _rasterise(markings, mask.shape)
 
 
@@ -51,19 +87,33 @@ def _fill_small_holes(mask, max_px):
     return mask | small[labels]
 
 
-def _decompose(part, logb, planes, cell, depth=2):
-    """A part that fits no shape may be several markings touching: split it, measure again."""
-    if depth == 0 or kind(part, cell) is not None:
-        return [part]
-    pieces = _split_box(part, cell) or _split_widths(part, cell)
-    if not pieces:
+def _decompose(part, logb, hue, cell, depth=5):
+    """Touching markings make one part: split paint colours apart, then a part that fits no
+    shape by its outlines and widths; measure the pieces again."""
+    pieces = _split_colours(part, hue)
+    if not pieces and depth > 0 and kind(part, cell) is None:
+        pieces = _split_box(part, cell) or _split_widths(part, cell) or _split_line(part, cell)
+    if not pieces or depth == 0:
         return [part]
     out = []
     for crop, box in pieces:
         if crop.sum() * cell[0] * cell[1] >= MIN_AREA:
-            out += _decompose(measure(crop, box, logb, planes, cell), logb, planes, cell,
-                              depth - 1)
+            out += _decompose(measure(crop, box, logb, hue, cell), logb, hue, cell, depth - 1)
     return out
+
+
+def _split_colours(part, hue):
+    """Red or yellow paint apart from the white (or grey kerb) it touches."""
+    c0, r0, w, h = part.box
+    chroma = (hue[r0:r0 + h, c0:c0 + w] > 0) & part.mask
+    share = chroma.sum() / part.mask.sum()
+    if not MIXED[0] <= share <= MIXED[1]:
+        return None
+    grown = cv2.dilate(chroma.astype(np.uint8), np.ones((3, 3), np.uint8)) > 0
+    # the blurred rim of coloured paint is paler: opening drops those slivers from the white
+    white = cv2.morphologyEx((part.mask & ~grown).astype(np.uint8), cv2.MORPH_OPEN,
+                             np.ones((3, 3), np.uint8)) > 0
+    return _components(part.mask & grown, part.box) + _components(white, part.box)
 
 
 def _split_box(part, cell):
@@ -101,6 +151,24 @@ def _split_widths(part, cell):
     return _components(wide, part.box) + _components(thin, part.box)
 
 
+def _split_line(part, cell):
+    """A straight line or bar apart from the bits that stick to it: what a LINE_RUN long
+    segment along the part's axis fits in, when that is most of the part."""
+    if part.length < 2 * LINE_RUN:
+        return None
+    n = int(round(LINE_RUN / min(cell))) | 1
+    kernel = np.zeros((n, n), np.uint8)
+    dx, dy = np.cos(part.angle) * (n // 2), -np.sin(part.angle) * (n // 2)   # rows run south
+    cv2.line(kernel, (int(round(n // 2 - dx)), int(round(n // 2 - dy))),
+             (int(round(n // 2 + dx)), int(round(n // 2 + dy))), 1)
+    line = cv2.morphologyEx(part.mask.astype(np.uint8), cv2.MORPH_OPEN, kernel) > 0
+    rest = part.mask & ~(cv2.dilate(line.astype(np.uint8), np.ones((3, 3), np.uint8)) > 0)
+    if not rest.any() or line.sum() < (LINE_SHARE if part.stroke < BAR_STROKE else BAR_SHARE) \
+            * part.mask.sum():
+        return None
+    return _components(line, part.box) + _components(rest, part.box)
+
+
 def _components(mask, box):
     """(crop, box) of each 8-connected component of `mask` (a crop placed at `box`)."""
     n, labels, stats, _ = cv2.connectedComponentsWithStats(mask.astype(np.uint8),
@@ -112,8 +180,9 @@ def _components(mask, box):
     return out
 
 
-def _refine_edge(part, contrast):
-    """Move the part's edge to where the contrast is half its own (the edge of a blurred step).
+def _refine_edge(part, contrast, level):
+    """Move the part's edge to where the brightness is `level` of the way from the
+    background to the part's own (0.5: the edge of a blurred step).
 
     Detection thresholds sit low to catch worn paint, which leaves the mask a little fat;
     pixels well inside keep their place, so worn patches stay filled.
@@ -126,11 +195,11 @@ def _refine_edge(part, contrast):
     local[r0 - a0:r0 - a0 + h, c0 - b0:c0 - b0 + w] = part.mask
     con = contrast[a0:a1, b0:b1]
     peak = float(np.percentile(con[local > 0], 80))
-    half = math.log((1.0 + math.exp(peak)) / 2.0)
+    edge = math.log(1.0 + level * (math.exp(peak) - 1.0))
     kernel = np.ones((2 * pad + 1,) * 2, np.uint8)
     inner = cv2.erode(local, kernel) > 0
     near = cv2.dilate(local, np.ones((3, 3), np.uint8)) > 0
-    refined = inner | (near & (con >= half))
+    refined = inner | (near & (con >= edge))
     part.box = (b0, a0, b1 - b0, a1 - a0)
     part.mask = refined
 

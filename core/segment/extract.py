@@ -7,7 +7,8 @@ square a few times wider than the widest stroke, so paint does not fit in it and
 road level survives. The contrast is then a log ratio to the local background, the same in
 sun and in shade. Brightness is max(R, G, B) in an ortho, so red and yellow paint count as
 much as white (their luminance is close to asphalt's). Nodata pixels are left out of the
-opening instead of being filled.
+opening instead of being filled. Paint is where the contrast passes a hysteresis threshold
+(seeds above HIGH, grown through LOW), outside pixels whose colour rules paint out.
 """
 import cv2
 import numpy as np
@@ -15,9 +16,10 @@ import numpy as np
 WIDEST_STROKE = 0.5      # m: the widest stroke of any marking (stop lines, crossing stripes)
 SE_FACTOR = 2.5          # structuring square = this × the widest stroke
 MIN_SE_PX = 5
-HIGH, LOW = 0.45, 0.22   # hysteresis on the log contrast: ratios 1.57 (seeds) and 1.25 (extent)
-SIGNAL_BLUR, BACKGROUND_BLUR = 1.0, 2.0   # px: Gaussian sigmas against sensor noise
-GREEN_EXCESS, BLUE_EXCESS = 0.1, 0.25   # share of brightness a hue may stand out by
+HIGH, LOW = 0.45, 0.22   # hysteresis on the log contrast: ratios 1.57 (seeds), 1.25 (extent)
+FINE_CELL = 0.05         # m: at coarser cells paint blends into its neighbours' pixels
+SIGNAL_BLUR, BACKGROUND_BLUR = 0.02, 0.04  # m: Gaussian sigmas against sensor noise
+MIN_BLUR = 0.3           # px: a narrower blur is skipped (coarse rasters are smooth already)
 FLOOR = 1.0              # brightness floor before the log (dark pixels, zero intensity)
 
 
@@ -32,7 +34,7 @@ def se_pixels(cell):
     return n | 1
 
 
-def log_contrast(bright, valid, se):
+def log_contrast(bright, valid, se, cell):
     """log(b / local background): white top-hat of log brightness, nodata ignored.
 
     Pixel noise is smoothed first (more for the background, whose erosion would otherwise
@@ -42,8 +44,8 @@ def log_contrast(bright, valid, se):
     fill = np.float32(np.median(logb[valid])) if valid.any() else np.float32(0)
     logb = np.where(valid, logb, fill)    # keeps the blurs from smearing nodata values in
     kernel = cv2.getStructuringElement(cv2.MORPH_RECT, (se, se))
-    smooth = cv2.GaussianBlur(logb, (0, 0), BACKGROUND_BLUR)
-    logb = cv2.GaussianBlur(logb, (0, 0), SIGNAL_BLUR)
+    smooth = _blur(logb, BACKGROUND_BLUR / cell)
+    logb = _blur(logb, SIGNAL_BLUR / cell)
     eroded = cv2.erode(np.where(valid, smooth, np.float32(np.inf)), kernel,
                        borderType=cv2.BORDER_REPLICATE)
     eroded[~np.isfinite(eroded)] = -np.inf      # no valid pixel in reach: no background
@@ -53,7 +55,17 @@ def log_contrast(bright, valid, se):
     return out
 
 
-def hysteresis(contrast, high=HIGH, low=LOW):
+def _blur(image, sigma):
+    return cv2.GaussianBlur(image, (0, 0), sigma) if sigma >= MIN_BLUR else image
+
+
+def contrast_scale(cell):
+    """Factor on contrast thresholds for a cell size: strokes only a few pixels wide lose
+    contrast to the pixels around them, while averaging over big cells lowers the noise."""
+    return float(np.clip((FINE_CELL / cell) ** 0.5, 0.5, 1.0))
+
+
+def hysteresis(contrast, high, low):
     """Pixels above `low` connected to a pixel above `high`."""
     weak = (contrast > low).astype(np.uint8)
     n, labels = cv2.connectedComponents(weak, connectivity=8)
@@ -63,20 +75,9 @@ def hysteresis(contrast, high=HIGH, low=LOW):
     return keep[labels]
 
 
-def paint_colour(planes):
-    """Pixels whose colour paint can have: white or grey, yellow, red (not green or blue).
-
-    Sunlit leaves are bright against shade and as thin as paint; their hue gives them away.
-    Shade tints white paint a little blue, hence the looser blue limit.
-    """
-    r, g, b = planes[:3]
-    v = np.maximum(np.maximum(r, g), np.maximum(b, FLOOR))
-    return ((g - np.maximum(r, b)) < GREEN_EXCESS * v) & ((b - np.maximum(r, g)) < BLUE_EXCESS * v)
-
-
-def paint_mask(planes, valid, cell):
-    """(paint mask bool, log contrast float32) of a window."""
-    contrast = log_contrast(brightness(planes), valid, se_pixels(cell))
-    if planes.shape[0] >= 3:
-        contrast[~paint_colour(planes)] = 0.0
-    return hysteresis(contrast), contrast
+def paint_mask(planes, valid, cell, excluded):
+    """(paint mask bool, log contrast float32) of a window; `excluded` pixels are no paint."""
+    contrast = log_contrast(brightness(planes), valid, se_pixels(cell), cell)
+    contrast[excluded] = 0.0
+    k = contrast_scale(cell)
+    return hysteresis(contrast, HIGH * k, LOW * k), contrast

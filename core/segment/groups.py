@@ -1,5 +1,5 @@
-"""Markings made of several parts: crossings (rows of equal stripes or squares) and lines that
-belong together (double lines, fragments of one line)."""
+"""Markings made of several parts: crossings (rows of equal stripes or squares), the digits of
+a number, and lines that belong together (double lines, the pieces of one line)."""
 import math
 
 import numpy as np
@@ -38,8 +38,19 @@ def square_groups(squares, min_members=3):
     return _groups(squares, linked, min_members)
 
 
+def text_rows(chars, min_members=2):
+    """Groups of characters of one height standing side by side (the digits of a number)."""
+    def linked(a, b):
+        if angle_diff(a.angle, b.angle) > 2 * ANGLE_TOL or not 0.7 <= a.length / b.length <= 1.4:
+            return False
+        d = np.subtract(b.centre, a.centre)
+        return abs(d @ a.axis) <= 0.4 * a.length and \
+            abs(d @ a.normal) <= 2 * max(a.width, b.width) + 0.3
+    return _groups(chars, linked, min_members)
+
+
 def double_lines(lines):
-    """Pairs (i, j) of long parallel lines 0.15–0.6 m apart that run side by side."""
+    """Pairs (i, j) of parallel lines 0.15–0.6 m apart that run side by side."""
     pairs = []
     for i, a in enumerate(lines):
         for j in range(i + 1, len(lines)):

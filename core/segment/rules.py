@@ -1,22 +1,32 @@
 """Classification of a window's paint parts into the shared class table.
 
 Single parts are told apart by their shape (shapes.kind); crossings are rows of equal stripes
-or squares; lines are sorted by pairing (double lines), colour (orthos) and length.
+or squares; lines are sorted by pairing (double lines), colour (orthos) and length; digits
+come in rows. Symbols that stand alone — stop lines, arrows — are only kept with road
+context: a line, crossing or waiting zone close by (roof edges and façade bands are bright
+bars too, but no lane line runs beside them).
 """
 from collections import defaultdict
 from dataclasses import dataclass
 
-from ..classes import class_id
 import numpy as np
+import shapely
+from shapely import affinity
+from shapely.geometry import box
 
-from .groups import double_lines, line_chains, square_groups, stripe_groups
+from ..classes import class_id
+from .groups import (angle_diff, double_lines, line_chains, square_groups, stripe_groups,
+                     text_rows)
 from .shapes import arrow_class, kind
 
 LONG_LINE = 6.0          # m: a line at least this long is a continuous line
-DASH = (1.5, 6.0)        # m: lengths of a lane dash (Taiwan 4 m; France 3 m)
-STOP_MIN = 2.5           # m: a lone bar at least this long is a stop line
+DASH_MIN = 1.5           # m: the shortest whole lane dash (Taiwan 4 m; France 3 m)
+STOP = (2.5, 15.0)       # m: length of a stop line (a lane at least, a carriageway at most)
 CHAIN_GAP = 12.0         # m: pieces of one line (or dashes of one lane line) are this close
 DASH_SPREAD = 0.25       # dashes of one line differ in length by less than this share
+CONTEXT = 10.0           # m: a stop line or an arrow has a line or crossing this close
+ACROSS = np.radians(60.0)  # at least this far off parallel counts as across
+ZONE = class_id("motorcycle_waiting_zone")
 FULL_CONTRAST = 0.7      # log contrast of fresh paint; scores fall below it
 
 
@@ -32,28 +42,58 @@ def classify(parts, cell):
     by_kind = defaultdict(list)
     for p in parts:
         by_kind[kind(p, cell)].append(p)
-    out = []
-    for p in by_kind["arrow"]:
-        cid = arrow_class(p, cell)
-        if cid is not None:
-            out.append(_marking(cid, [p], 1.0))
-    out += [_marking(class_id("motorcycle_waiting_zone"), [p], 1.0) for p in by_kind["zone"]]
-    out += [_marking(class_id("speed_limit_text"), [p], 1.0) for p in by_kind["text"]]
-    out += _bars(by_kind["bar"])
-    out += [_marking(class_id("bicycle_crossing"), g, _mean_fill(g))
-            for g in _members(by_kind["square"], square_groups)]
-    out += _lines(by_kind["line"])
-    return out
+    context = [_marking(class_id("motorcycle_waiting_zone"), [p], 1.0) for p in by_kind["zone"]]
+    context += [_marking(class_id("bicycle_crossing"), g, _mean_fill(g))
+                for g in _members(by_kind["square"], square_groups)]
+    crossings, bars = _crossings(by_kind["bar"])
+    context += crossings + _lines(by_kind["line"])
+    # lane lines end at a stop line and crossing stripes run across it
+    stops = _near([_marking(class_id("stop_line"), [b], b.fill) for b in bars
+                   if STOP[0] <= b.length <= STOP[1]], [m for m in context if m.class_id != ZONE],
+                  across=True)
+    arrows = _near([_marking(arrow_class(p, cell), [p], 1.0) for p in by_kind["arrow"]],
+                   context + stops)
+    texts = [_marking(class_id("speed_limit_text"), g, 1.0)
+             for g in _members(by_kind["text"], text_rows)]
+    return context + stops + arrows + texts
 
 
-def _bars(bars):
+def _crossings(bars):
+    """Pedestrian crossings among bars, and the bars left over."""
     groups = stripe_groups(bars)
-    out = [_marking(class_id("pedestrian_crossing"), [bars[i] for i in g],
-                    _mean_fill([bars[i] for i in g])) for g in groups]
     grouped = {i for g in groups for i in g}
-    out += [_marking(class_id("stop_line"), [b], b.fill) for i, b in enumerate(bars)
-            if i not in grouped and b.length >= STOP_MIN]
-    return out
+    return ([_marking(class_id("pedestrian_crossing"), [bars[i] for i in g],
+                      _mean_fill([bars[i] for i in g])) for g in groups],
+            [b for i, b in enumerate(bars) if i not in grouped])
+
+
+def _near(markings, context, across=False):
+    """The markings within CONTEXT of a context part (`across`: of one at right angles)."""
+    others = [p for m in context for p in m.parts]
+    if not others:
+        return []
+    tree = shapely.STRtree([_rect(p) for p in others])
+
+    def supported(p):
+        hits = tree.query(_rect(p), predicate="dwithin", distance=CONTEXT)
+        return any(not across or _runs_into(others[k], p) for k in hits)
+    return [m for m in markings if any(supported(p) for p in m.parts)]
+
+
+def _runs_into(q, p):
+    """True if `q` lies across `p` and its axis, carried on, passes through `p`."""
+    if angle_diff(p.angle, q.angle) < ACROSS:
+        return False
+    offset = abs(np.subtract(p.centre, q.centre) @ q.normal)
+    reach = abs(p.length / 2 * (p.axis @ q.normal)) + abs(p.width / 2 * (p.normal @ q.normal))
+    return offset <= reach + q.width / 2
+
+
+def _rect(p):
+    """A part's minimum-area rectangle as a polygon (window-local metres)."""
+    r = box(-p.length / 2, -p.width / 2, p.length / 2, p.width / 2)
+    r = affinity.rotate(r, p.angle, origin=(0, 0), use_radians=True)
+    return affinity.translate(r, *p.centre)
 
 
 def _members(items, grouping):
@@ -75,18 +115,19 @@ def _lines(lines):
 
 
 def _chain_names(pieces):
-    """Names of a chain's white pieces: a continuous edge line, a dash line, or nothing."""
+    """Names of a chain's white pieces: a continuous edge line (a long piece, or pieces of
+    unequal lengths), a dash line (one dash, or dashes of one length), or nothing (crumbs)."""
     lengths = np.array([p.length for p in pieces])
-    whole = lengths[lengths >= DASH[0]]
-    if lengths.max(initial=0) >= LONG_LINE:
-        return ["edge_line"] * len(pieces)
-    if len(whole) == 1 and len(pieces) == 1:
-        return ["dashed_lane"]
-    if len(whole) >= 2 and whole.std() <= DASH_SPREAD * whole.mean():
-        return ["dashed_lane"] * len(pieces)
-    if len(whole) >= 2:
-        return ["edge_line"] * len(pieces)
-    return [None] * len(pieces)
+    whole = lengths[lengths >= DASH_MIN]
+    if len(whole) == 0:
+        name = None
+    elif whole.max() >= LONG_LINE:
+        name = "edge_line"
+    elif len(whole) == 1 or whole.std() <= DASH_SPREAD * whole.mean():
+        name = "dashed_lane"
+    else:
+        name = "edge_line"
+    return [name] * len(pieces)
 
 
 def _line_name(p):

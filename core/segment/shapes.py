@@ -11,49 +11,67 @@ import numpy as np
 
 from ..classes import class_id
 
-THIN = 0.30          # m: the widest a line stroke gets (intensity max filter included)
+BAR_STROKE = 0.28    # m: bars (stop lines, crossing stripes) are wider than lines
+THICK_SHARE = 0.05   # lines and outlines have (almost) no pixel in a thick stroke
 BIG_HOLE = 1.5       # m²: a hole this big makes an outline box (a waiting zone)
-SMALL_HOLE = 0.1     # m²: arrows and bars have no hole bigger than this (worn paint aside)
+ARROW_HOLE = 0.1     # m²: an arrow has no hole bigger than this (worn paint aside)
+SIDE_DRAWN = 0.5     # share of a side's length an outline box draws
 RIM = 0.3            # m: an outline's pixels lie this close to its rectangle's edges
 TURN_REACH = 0.8     # m off the shaft: farther than a straight head reaches (0.45 m)
 NEAR_AXIS = 0.6      # m: what lies farther off the shaft belongs to a turn branch
 BRANCH = 0.3         # m²: the least paint a turn branch holds
 HEAD_REACH = 1.6     # m: how far back from the tip a head reaches
-HEAD_RATIO = 2.0     # a head is at least this many times as wide as the shaft
-SHAFT_MAX = 0.7      # m: an arrow's tail is a single shaft, no wider than this
+HEAD_RATIO = 1.6     # a head is at least this many times as wide as the shaft
+HEAD_MARGIN = 0.3    # m, and this much wider
+SHAFT_MAX = 0.5      # m: an arrow's tail is a single shaft, no wider than this
 CENTRAL_TIP = 0.4    # m: the tip of a straight head lies this close to the shaft
 
 
 def kind(part, cell):
     """'zone', 'arrow', 'text', 'bar', 'square', 'line' or None (not a marking shape)."""
     L, W, fill, stroke = part.length, part.width, part.fill, part.stroke
-    if stroke <= THIN and 2.0 <= L <= 10.0 and W >= 1.5 and _outline(part, cell):
+    thin = part.thick <= THICK_SHARE
+    if thin and 2.0 <= L <= 10.0 and W >= 1.5 and _outline(part, cell):
         return "zone"
     if 2.5 <= L <= 8.0 and 0.5 <= W <= 3.5 and L >= 1.2 * W and 0.22 <= stroke <= 0.6 \
-            and fill <= 0.65 and not _holed(part):
+            and fill <= 0.65 and not _holed(part) and arrow_class(part, cell) is not None:
         return "arrow"
-    if stroke <= 0.25 and 1.2 <= L <= 4.0 and 0.4 <= W <= 1.6 and fill <= 0.75:
+    if thin and stroke <= 0.25 and 1.2 <= L <= 4.0 and 0.4 <= W <= 1.6 and fill <= 0.75:
         return "text"
-    if fill >= 0.7 and 0.25 <= W <= 0.8 and L >= 1.0 and L >= 2.5 * W:
+    if fill >= 0.7 and BAR_STROKE <= stroke and W <= 0.8 + cell[0] and L >= 1.0 \
+            and L >= 2.5 * W:
         return "bar"
     if fill >= 0.7 and W >= 0.2 and L <= 0.8 and L <= 1.6 * W:
         return "square"
-    if W <= THIN and L >= 0.8 and fill >= 0.5:
+    if thin and stroke < BAR_STROKE and W <= 0.4 and L >= 0.8 and fill >= 0.5:
         return "line"
     return None
 
 
 def _holed(part):
-    return bool(part.holes) and part.holes[0] > SMALL_HOLE
+    return bool(part.holes) and part.holes[0] > ARROW_HOLE
 
 
 def _outline(part, cell):
-    """A box drawn as an outline: a big hole, or (when a side is lost) its pixels on the rim."""
+    """A box drawn as an outline: a big hole, or (when one side is lost) its pixels on the
+    rim of the rectangle with at least three of the four sides drawn."""
     if part.holes and part.holes[0] >= BIG_HOLE:
         return True
+    if part.fill > 0.35:
+        return False
     u, v = _frame(part.points(cell), np.asarray(part.centre), part.axis)
-    rim = (np.abs(u) >= part.length / 2 - RIM) | (np.abs(v) >= part.width / 2 - RIM)
-    return rim.mean() >= 0.85 and part.fill <= 0.35
+    half_l, half_w = part.length / 2 - RIM, part.width / 2 - RIM
+    rim = (np.abs(u) >= half_l) | (np.abs(v) >= half_w)
+    sides = [(u >= half_l, v, part.width), (u <= -half_l, v, part.width),
+             (v >= half_w, u, part.length), (v <= -half_w, u, part.length)]
+    drawn = sum(_covered(along[near], extent) >= SIDE_DRAWN for near, along, extent in sides)
+    return rim.mean() >= 0.85 and drawn >= 3
+
+
+def _covered(along, extent, step=0.1):
+    """Share of a side of `extent` metres that pixels at positions `along` cover."""
+    bins = np.unique(np.floor((along + extent / 2) / step).astype(int))
+    return len(bins) * step / max(extent, step)
 
 
 def arrow_class(part, cell):
@@ -86,15 +104,17 @@ def arrow_class(part, cell):
 
 
 def _central_head(u, v, shaft):
-    """A head on the axis: wider than the shaft near the tip, narrowing to a point."""
+    """A head on the axis: a triangle, wide at its base behind the tip, narrow at the tip."""
     near = np.abs(v) <= NEAR_AXIS
     tip = u.max()
-    sel = near & (u >= tip - HEAD_REACH)
-    if not sel.any():
+    base = v[near & (u < tip - 0.4) & (u >= tip - HEAD_REACH)]
+    point = v[near & (u >= tip - 0.3)]
+    if base.size == 0 or point.size == 0:
         return False
-    widest = float(np.ptp(v[sel]))
-    at_tip = v[near & (u >= tip - 0.15)]
-    return widest >= HEAD_RATIO * shaft and np.abs(np.median(at_tip)) < CENTRAL_TIP
+    widest = float(np.ptp(base))
+    return (widest >= max(HEAD_RATIO * shaft, shaft + HEAD_MARGIN)
+            and float(np.ptp(point)) <= 0.6 * widest
+            and abs(float(np.median(point))) < CENTRAL_TIP)
 
 
 def _frame(pts, centre, axis):

@@ -46,6 +46,10 @@ class SceneParams:
     drift_per_100m: tuple = (0.0, 0.0)
     n_control: int = 15
     picking_noise: float = 0.005    # metres, standard deviation per axis and end
+    # fixed misalignment instead of a random one (each None: drawn from the seed)
+    shift: tuple = None             # (dx, dy) metres
+    rotation_deg: float = None
+    scale: float = None
 
     @classmethod
     def test(cls, seed=0, **kw):
@@ -57,10 +61,14 @@ def misalignment(params, center):
     """The POS error drawn from the seed: true (ortho) coordinates → point-cloud coordinates."""
     rng = np.random.default_rng([params.seed, 1])
     heading = rng.uniform(0, 2 * math.pi)
-    shift = params.shift_max * rng.uniform(0.5, 1.0)
-    return Affine.similarity(1.0 + rng.uniform(-1, 1) * params.scale_max_ppm * 1e-6,
-                             rng.uniform(-1, 1) * params.rotation_max,
-                             shift * math.cos(heading), shift * math.sin(heading), about=center)
+    length = params.shift_max * rng.uniform(0.5, 1.0)
+    drawn = (length * math.cos(heading), length * math.sin(heading),
+             rng.uniform(-1, 1) * params.rotation_max,
+             1.0 + rng.uniform(-1, 1) * params.scale_max_ppm * 1e-6)
+    tx, ty = params.shift if params.shift is not None else drawn[:2]
+    rotation = params.rotation_deg if params.rotation_deg is not None else drawn[2]
+    scale = params.scale if params.scale is not None else drawn[3]
+    return Affine.similarity(scale, rotation, tx, ty, about=center)
 
 
 def generate_scene(folder, params=None, progress=NO_PROGRESS):

@@ -47,3 +47,21 @@ def test_rasterize_real_data_through_qgis_process(qgis_process, realdata, tmp_pa
     for offset in ((g[0] - r[0]) / r[1], (g[3] - r[3]) / r[5]):  # whole pixels apart
         assert abs(offset - round(offset)) < 1e-6
     assert doc["results"]["GROUND_POINTS"] > 10_000
+
+
+def test_register_through_qgis_process(qgis_process, test_scene, tmp_path):
+    """The batch user's job: one command, every product in the folder, a usable transform."""
+    from semantic_registration.core.transform import read_transform_json
+
+    folder = tmp_path / "run"
+    code, doc, out, err = qgis_process(
+        "--json", "run", "semreg:register", "--", f"ORTHO={test_scene['ortho']}",
+        f"POINTCLOUDS={test_scene['pointcloud']}", f"CONTROL_POINTS={test_scene['control_points']}",
+        f"OUTPUT_FOLDER={folder}")
+    assert code == 0, err
+    results = doc["results"]
+    transform, crs, _ = read_transform_json(results["TRANSFORM"])
+    assert crs == "EPSG:3826" and results["N_KEPT"] >= 6
+    manifest = json.loads((folder / "run_manifest.json").read_text())
+    assert manifest["stages"]["filter"]["kept"] == results["N_KEPT"]
+    assert (folder / "report.html").read_text().count("<svg") == 2

@@ -5,6 +5,7 @@ from collections import Counter
 
 import laspy
 import numpy as np
+import pytest
 from osgeo import gdal
 from shapely import wkb
 
@@ -88,3 +89,11 @@ def test_point_cloud_is_las14_with_crs_and_no_classification(test_scene):
         "WKT" in type(v).__name__ for v in las.header.vlrs)
     assert not np.any(las.classification)
     assert 50_000 < len(las.points) < 1_000_000
+
+
+def test_fixed_misalignment_overrides_the_draw():
+    p = SceneParams(seed=1, shift=(0.4, -0.3), rotation_deg=20.0, scale=1.01)
+    m = misalignment(p, (250040.0, 2650032.0))
+    d = m.decompose()
+    assert d["rotation_deg"] == pytest.approx(20.0) and d["scale_x"] == pytest.approx(1.01)
+    assert m.apply(250040.0, 2650032.0) == pytest.approx((250040.4, 2650031.7))

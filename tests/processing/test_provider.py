@@ -16,8 +16,10 @@ def test_provider_is_registered_once(semreg_provider):
 
 
 def test_every_algorithm_is_documented(semreg_provider):
-    algs = semreg_provider.algorithms()
-    assert algs, "the provider loaded no algorithm"
+    from semantic_registration.processing.base import SemregAlgorithm
+
+    algs = [a for a in semreg_provider.algorithms() if isinstance(a, SemregAlgorithm)]
+    assert len(algs) == 10, [a.id() for a in algs]
     for alg in algs:
         assert re.fullmatch(r"[a-z]+", alg.name()), alg.name()
         assert alg.id() == f"semreg:{alg.name()}"
@@ -42,3 +44,14 @@ def test_synthetic_scene_runs_in_processing(semreg_provider, tmp_path):
     assert cps.featureCount() == 12
     assert [f.name() for f in cps.fields()][1:] == ["gcp_id", "src_x", "src_y", "dst_x", "dst_y",
                                                     "enabled", "role", "origin"]
+
+
+def test_modeler_model_chains_the_stages(semreg_provider):
+    model = semreg_provider.algorithm("registerchain")
+    assert model is not None, "processing/models/register_chain.model3 did not load"
+    children = {c.algorithmId() for c in model.childAlgorithms().values()}
+    assert children == {"semreg:rasterizepointcloud", "semreg:segmentmarkings",
+                        "semreg:matchfeatures", "semreg:filtermatches",
+                        "semreg:estimatetransform"}
+    names = {p.name() for p in model.parameterDefinitions()}
+    assert {"ortho", "pointclouds"} <= names

@@ -1,0 +1,205 @@
+"""`register`: the whole chain, ortho + point clouds → transform, every product in one folder.
+
+Each stage writes ordinary files that the stage algorithms also read, so a run can be picked up
+or redone stage by stage. The run manifest records inputs, parameters, versions, model hashes
+and timings per stage.
+"""
+import json
+import os
+import platform
+import time
+from dataclasses import asdict, dataclass
+
+from .apply import apply_to_las, registered_name
+from .assess import run_assessment
+from .atomic import atomic_path, check_not_input
+from .controlpoints import ControlPoint
+from .errors import InputError
+from .estimate import estimate_outputs, fit_transform
+from .filter import POOR_ANCHORS, filter_matches, require_matches
+from .match.stage import match_features
+from .matches import write_matches
+from .progress import NO_PROGRESS
+from .raster_io import raster_grid
+from .rasterize.stage import rasterize_pointcloud
+from .segment.stage import segment_markings
+
+FILES = {"intensity": "intensity.tif", "ortho_semantic": "ortho_semantic.tif",
+         "ortho_markings": "ortho_markings.gpkg", "intensity_semantic": "intensity_semantic.tif",
+         "intensity_markings": "intensity_markings.gpkg", "matches": "matches_all.gpkg",
+         "kept": "matches_kept.gpkg", "rejected": "matches_rejected.gpkg",
+         "transform": "transform.json", "points": "matches_kept.points",
+         "residuals": "residuals.gpkg", "report": "report.html", "report_json": "report.json",
+         "report_csv": "report.csv", "assess_residuals": "control_residuals.gpkg",
+         "manifest": "run_manifest.json"}
+MIN_MATCHES = 6
+
+
+@dataclass
+class RegisterParams:
+    cell_size: float = None            # default: the ortho's pixel size
+    ground: str = "csf"
+    segmentation: str = "classical"    # or "onnx" with models below
+    ortho_model: str = None
+    intensity_model: str = None
+    class_map: str = None
+    method: str = "xfeat_lighterglue"
+    match_on: str = "semantic"
+    window: int = 1024
+    max_offset: float = 3.0
+    max_rotation: float = 30.0
+    drop_poor: bool = False
+    ransac_threshold: float = None     # default: 5 cells
+    model: str = "affine"
+    control_points: list = None        # ControlPoint objects to assess on
+    write_registered: bool = False
+
+
+def register(ortho, pointclouds, folder, params=None, progress=NO_PROGRESS):
+    """Run every stage; returns (paths of the products, run manifest)."""
+    params = params or RegisterParams()
+    pointclouds = [os.fspath(p) for p in pointclouds]
+    if not pointclouds:
+        raise InputError("no point cloud given; pass one or more LAS/LAZ files")
+    os.makedirs(folder, exist_ok=True)
+    paths = {k: os.path.join(folder, v) for k, v in FILES.items()}
+    for out in paths.values():
+        check_not_input(out, [ortho, *pointclouds])
+    ortho_grid = raster_grid(ortho)
+    cell = params.cell_size or ortho_grid.dx
+    threshold = params.ransac_threshold or 5 * cell
+    run = _Run(progress)
+
+    run.stage("rasterize", 0.35, lambda p: rasterize_pointcloud(
+        pointclouds, paths["intensity"], reference=ortho,
+        cell_size=params.cell_size, ground=params.ground, progress=p))
+    run.stage("segment_ortho", 0.12, lambda p: segment_markings(
+        ortho, paths["ortho_semantic"], paths["ortho_markings"], method=params.segmentation,
+        sensor="ortho", model=params.ortho_model, class_map=params.class_map, progress=p))
+    run.stage("segment_intensity", 0.08, lambda p: segment_markings(
+        paths["intensity"], paths["intensity_semantic"], paths["intensity_markings"],
+        method=params.segmentation, sensor="intensity", model=params.intensity_model,
+        class_map=params.class_map, progress=p))
+    matches, match_summary = run.stage("match", 0.35, lambda p: match_features(
+        ortho, paths["intensity"], reference_semantic=paths["ortho_semantic"],
+        target_semantic=paths["intensity_semantic"], method=params.method,
+        match_on=params.match_on, cell_size=cell, window=params.window,
+        max_offset=params.max_offset, max_rotation=params.max_rotation, progress=p))
+    run.summaries["match"] = match_summary
+    result = run.stage("filter", 0.02, lambda p: filter_matches(
+        matches, drop_classes=POOR_ANCHORS if params.drop_poor else (),
+        max_offset=params.max_offset, threshold=threshold, model=params.model))
+    matches.status = ["kept" if k else "rejected" for k in result.kept]
+    matches.reason, matches.residual = result.reason, result.residual
+    crs_wkt = ortho_grid.crs_wkt
+    write_matches(paths["matches"], matches, crs_wkt)
+    write_matches(paths["kept"], matches.subset(result.kept), crs_wkt)
+    write_matches(paths["rejected"], matches.subset(~result.kept), crs_wkt)
+    run.summaries["filter"] = result.counts
+    require_matches(result, MIN_MATCHES)
+
+    kept = matches.subset(result.kept)
+    fit = run.stage("estimate", 0.02, lambda p: fit_transform(kept.src, kept.dst, params.model))
+    crs = _crs_name(crs_wkt)
+    doc = estimate_outputs(fit, kept, crs, crs_wkt, paths["transform"], paths["residuals"],
+                           paths["points"], {"inputs": {"ortho": os.fspath(ortho),
+                                                        "pointclouds": pointclouds}})
+    points = _assessment_points(params.control_points, kept)
+    _, assess_summary, _ = run.stage("assess", 0.01, lambda p: run_assessment(
+        points, fit.transform, params.model, crs_wkt, paths["assess_residuals"],
+        paths["report_json"], paths["report_csv"], paths["report"],
+        {"assessed_on": "control points" if params.control_points else "kept matches"}))
+    run.summaries["assess"] = assess_summary
+    if params.write_registered:
+        paths["registered"] = run.stage("apply", 0.05, lambda p: _apply_all(
+            pointclouds, folder, fit.transform, p))
+    manifest = _manifest(ortho, pointclouds, params, run, doc, paths)
+    _write_json(paths["manifest"], manifest)
+    progress.set(1.0)
+    return paths, manifest
+
+
+class _Run:
+    """Times the stages and hands each its share of the progress bar."""
+
+    def __init__(self, progress):
+        self.progress, self.done = progress, 0.0
+        self.timings, self.summaries = {}, {}
+
+    def stage(self, name, share, fn):
+        self.progress.check()
+        t = time.perf_counter()
+        out = fn(self.progress.sub(self.done, min(self.done + share, 1.0)))
+        self.done = min(self.done + share, 1.0)
+        self.timings[name] = round(time.perf_counter() - t, 3)
+        if isinstance(out, dict) and name not in self.summaries:
+            self.summaries[name] = out
+        return out
+
+
+def _assessment_points(control_points, kept):
+    """The user's control points, or else the kept matches (as automatic control points)."""
+    if control_points:
+        return control_points
+    return [ControlPoint(f"M{i + 1}", *kept.src[i], *kept.dst[i], True, "control", "auto")
+            for i in range(len(kept))]
+
+
+def _apply_all(pointclouds, folder, transform, progress):
+    outs = []
+    for i, path in enumerate(pointclouds):
+        out = registered_name(path, os.path.join(folder, "registered"), "_registered")
+        os.makedirs(os.path.dirname(out), exist_ok=True)
+        apply_to_las(path, out, transform,
+                     progress=progress.sub(i / len(pointclouds), (i + 1) / len(pointclouds)))
+        outs.append(out)
+    return outs
+
+
+def _crs_name(wkt):
+    from osgeo import osr
+
+    srs = osr.SpatialReference()
+    if wkt:
+        srs.ImportFromWkt(wkt)
+        srs.AutoIdentifyEPSG()
+    code = srs.GetAuthorityCode(None) if wkt else None
+    return f"EPSG:{code}" if code else wkt
+
+
+def _versions():
+    import cv2
+    import laspy
+    import numpy
+    from osgeo import gdal
+
+    versions = {"python": platform.python_version(), "numpy": numpy.__version__,
+                "gdal": gdal.__version__, "opencv": cv2.__version__, "laspy": laspy.__version__}
+    try:
+        import onnxruntime
+
+        versions["onnxruntime"] = onnxruntime.__version__
+    except ImportError:
+        pass
+    meta = os.path.join(os.path.dirname(os.path.dirname(os.path.abspath(__file__))),
+                        "metadata.txt")
+    with open(meta, encoding="utf-8") as fh:
+        versions["semantic_registration"] = next(
+            (ln.split("=", 1)[1].strip() for ln in fh if ln.startswith("version=")), "")
+    return versions
+
+
+def _manifest(ortho, pointclouds, params, run, doc, paths):
+    files = [{"path": p, "bytes": os.path.getsize(p)} for p in [ortho, *pointclouds]]
+    return {"inputs": files, "parameters": asdict(params), "versions": _versions(),
+            "models": run.summaries.get("match", {}).get("models", {}),
+            "timings_s": run.timings, "stages": run.summaries,
+            "transform": {k: doc[k] for k in ("a", "b", "c", "d", "e", "f", "crs")},
+            "residuals": doc["residuals"], "warnings": doc["warnings"],
+            "outputs": {k: v for k, v in paths.items() if k != "manifest"}}
+
+
+def _write_json(path, doc):
+    with atomic_path(path) as tmp:
+        with open(tmp, "w", encoding="utf-8") as fh:
+            json.dump(doc, fh, indent=2, default=str)

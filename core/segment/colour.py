@@ -1,0 +1,42 @@
+"""Colour of paint in an ortho: which hue a pixel has, and which pixels cannot be paint.
+
+Paint is white, yellow or red. Sunlit leaves are bright against shade and as thin as paint,
+but green; cars and roofs come in blues. Skylight alone lights a shadow, so everything in it
+turns blue — paint included — while sun flecks through a crown stay the neutral grey of
+sunlit ground: in a shadow they are warmer than their surroundings, and paint is not.
+"""
+import cv2
+import numpy as np
+
+FLOOR = 1.0
+GREEN_EXCESS, BLUE_EXCESS = 0.1, 0.25   # share of brightness a hue may stand out by
+CHROMA = 0.2             # share of brightness by which a paint hue stands out
+WARMER = 0.12            # log blue/red below the surroundings' that marks a sun fleck
+YELLOW, RED = 2, 3
+
+
+def paint_hue(planes):
+    """Per-pixel paint colour code: 0 white or grey, YELLOW or RED (zeros for one band)."""
+    hue = np.zeros(planes.shape[1:], np.uint8)
+    if planes.shape[0] < 3:
+        return hue
+    r, g, b = planes[:3]
+    v = np.maximum(np.maximum(r, g), np.maximum(b, FLOOR))
+    hue[(r - np.maximum(g, b)) > CHROMA * v] = RED
+    hue[(np.minimum(r, g) - b) > CHROMA * v] = YELLOW    # yellow is red enough, too
+    return hue
+
+
+def not_paint(planes, hue, reach):
+    """Pixels of an ortho that cannot be paint: green or blue ones, and sun flecks (grey
+    pixels warmer than the `reach` px around them). All False for a single band."""
+    if planes.shape[0] < 3:
+        return np.zeros(planes.shape[1:], bool)
+    r, g, b = planes[:3]
+    v = np.maximum(np.maximum(r, g), np.maximum(b, FLOOR))
+    # shade tints white paint a little blue, hence the looser blue limit
+    coloured = ((g - np.maximum(r, b)) >= GREEN_EXCESS * v) | \
+        ((b - np.maximum(r, g)) >= BLUE_EXCESS * v)
+    tint = np.log((b + 1.0) / (r + 1.0)).astype(np.float32)
+    around = cv2.blur(tint, (2 * reach + 1, 2 * reach + 1))
+    return coloured | ((around - tint > WARMER) & (hue == 0))

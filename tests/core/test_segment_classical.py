@@ -1,0 +1,108 @@
+"""Stage 2, classical method: per-class IoU against the synthetic truth on both sensors,
+background false positives, window seams, and the zebra crossing of the IGN Montpellier ortho.
+
+IoU is counted where the sensor sees the ground: off roofs, cars and crowns in the ortho,
+on cells with data in the intensity raster (whose truth is moved into point-cloud
+coordinates by the scene's misalignment)."""
+import json
+
+import pytest
+import shapely
+from shapely import affinity
+
+from semantic_registration.core.classes import class_id
+from semantic_registration.core.geom_raster import burn
+from semantic_registration.core.raster_io import open_raster, raster_grid
+from semantic_registration.core.rasterize import rasterize_pointcloud
+from semantic_registration.core.segment import segment_markings
+from semantic_registration.core.segment.source import open_source
+from semantic_registration.core.synthetic.layout import make_layout
+from semantic_registration.core.synthetic.ortho import covered_area
+from semantic_registration.core.synthetic.scene import SceneParams, generate_scene
+from semantic_registration.core.vector_io import read_layer
+
+
+@pytest.fixture(scope="module")
+def scene(tmp_path_factory):
+    """A 40 m test scene at 4 cm with a denser drive than the session's, and its intensity."""
+    folder = tmp_path_factory.mktemp("segment_scene")
+    paths = generate_scene(str(folder), SceneParams.test(seed=5, density=1200))
+    paths["intensity"] = str(folder / "intensity.tif")
+    rasterize_pointcloud([paths["pointcloud"]], paths["intensity"], reference=paths["ortho"])
+    return paths
+
+
+def _evaluate(scene, sensor, tmp_path, **kw):
+    """({class name: IoU}, false-positive share, predicted classes) of one run."""
+    raster = scene[sensor]
+    out = str(tmp_path / f"{sensor}.tif")
+    segment_markings(raster, out, **kw)
+    pred = open_raster(out).ReadAsArray()
+    grid = raster_grid(raster)
+    _, valid = open_source(raster).read(0, 0, grid.width, grid.height)
+    with open(scene["scene"], encoding="utf-8") as fh:
+        doc = json.load(fh)
+    rows, _ = read_layer(scene["markings"])
+    items = [(shapely.from_wkb(g), a["class_id"]) for g, a in rows]
+    seen = valid
+    if sensor == "intensity":
+        m = doc["misalignment"]
+        items = [(affinity.affine_transform(g, [m[k] for k in "abcdef"]), c) for g, c in items]
+    else:
+        p = doc["params"]
+        layout = make_layout(p["seed"], p["length"], tuple(p["origin"]))
+        seen = valid & (burn(grid, [(covered_area(layout, p["seed"]), 1)]) == 0)
+    truth = burn(grid, items)
+    iou = {}
+    for name in ("pedestrian_crossing", "bicycle_crossing", "straight_right_arrow",
+                 "left_right_arrow", "stop_line", "motorcycle_waiting_zone"):
+        c = class_id(name)
+        t, q = (truth == c) & seen, (pred == c) & seen
+        iou[name] = (t & q).sum() / max((t | q).sum(), 1)
+    fp = ((pred > 0) & (truth == 0) & valid).sum() / ((truth > 0) & seen).sum()
+    return iou, fp, pred
+
+
+def test_ortho_classes_match_the_truth(scene, tmp_path):
+    iou, fp, _ = _evaluate(scene, "ortho", tmp_path)
+    assert iou["pedestrian_crossing"] > 0.9 and iou["bicycle_crossing"] > 0.9
+    assert iou["straight_right_arrow"] > 0.9 and iou["left_right_arrow"] > 0.9
+    assert iou["stop_line"] > 0.7 and iou["motorcycle_waiting_zone"] > 0.6
+    assert fp < 0.1
+
+
+def test_intensity_classes_match_the_truth(scene, tmp_path):
+    iou, fp, _ = _evaluate(scene, "intensity", tmp_path)
+    assert iou["pedestrian_crossing"] > 0.7 and iou["bicycle_crossing"] > 0.65
+    assert iou["motorcycle_waiting_zone"] > 0.4
+    assert fp < 0.15
+
+
+def test_window_seams_do_not_change_the_result(scene, tmp_path):
+    """Small windows (many seams through the crossings) give the result of one big window,
+    and a crossing cut by seams still comes out as one polygon."""
+    whole = tmp_path / "whole.gpkg"
+    tiled = tmp_path / "tiled.gpkg"
+    segment_markings(scene["ortho"], str(tmp_path / "whole.tif"), str(whole))
+    summary = segment_markings(scene["ortho"], str(tmp_path / "tiled.tif"), str(tiled),
+                               tile=700, overlap=400)
+    assert summary["windows"] >= 6
+    a = open_raster(str(tmp_path / "whole.tif")).ReadAsArray()
+    b = open_raster(str(tmp_path / "tiled.tif")).ReadAsArray()
+    painted = (a > 0) | (b > 0)
+    assert (a[painted] == b[painted]).mean() > 0.98
+    crossings = [[r for r in read_layer(path)[0] if r[1]["class_name"] == "pedestrian_crossing"]
+                 for path in (whole, tiled)]
+    assert len(crossings[1]) == len(crossings[0]) >= 3
+
+
+def test_ign_zebra_crossing_is_found(realdata, tmp_path):
+    """The zebra crossing in the lower-left corner of the 0.2 m IGN ortho."""
+    out = tmp_path / "ign.tif"
+    segment_markings(str(realdata / "test_data_rgb.tif"), str(out))
+    pred = open_raster(str(out)).ReadAsArray()
+    corner = pred[200:, :60]
+    assert (corner == class_id("pedestrian_crossing")).sum() >= 60
+    elsewhere = pred.copy()
+    elsewhere[200:, :60] = 0
+    assert (elsewhere == class_id("pedestrian_crossing")).sum() < 30

@@ -1,0 +1,195 @@
+"""The registration dock driven offscreen: inputs, background stage runs, layers, summary."""
+import os
+
+import numpy as np
+import pytest
+from qgis.core import Qgis
+
+from semantic_registration.core.assess import assess
+from semantic_registration.core.controlpoints import read_gpkg
+from semantic_registration.core.estimate import fit_transform
+from semantic_registration.core.matches import read_matches
+from semantic_registration.core.raster_io import raster_grid
+from semantic_registration.core.transform import read_transform_json
+from semantic_registration.ui import stages
+from semantic_registration.ui.layers import group_layers, run_group
+from semantic_registration.ui.summary import folder_summary
+
+
+def test_parameters_from_widgets(dock, test_scene, tmp_path):
+    p = dock.parameters()
+    assert p["ortho"] == test_scene["ortho"]
+    assert p["pointclouds"] == [test_scene["pointcloud"]]
+    assert p["output_folder"] == str(tmp_path / "run")
+    assert p["preset"] == "fast" and p["cell_size"] is None and p["control_points"] is None
+
+
+def test_rasterize_stage_in_background(dock, wait, tmp_path):
+    assert dock.run_stage("rasterize")
+    assert dock.runner.is_running() and dock.cancel_button.isEnabled()
+    ok, message = wait(dock.runner)
+    assert ok, message
+    group = run_group(str(tmp_path / "run"))
+    layers = group_layers(group)
+    assert list(layers) == ["Intensity (point cloud)"]
+    assert layers["Intensity (point cloud)"].bandCount() == 2
+    s = dock.summary()
+    assert s["intensity"]["width"] > 0
+    assert "Intensity" in dock.summary_label.text()
+    assert dock.progress.value() == 100
+
+
+def test_cancel_leaves_nothing_half_written(dock, wait, tmp_path):
+    folder = tmp_path / "run"
+    dock.runner.progress.connect(lambda pct: dock.cancel())
+    assert dock.run_stage("rasterize")
+    ok, message = wait(dock.runner)
+    assert (ok, message) == (False, "cancelled")
+    assert "Cancelled" in dock.status.text() and not dock.cancel_button.isEnabled()
+    leftovers = os.listdir(folder) if folder.exists() else []
+    assert leftovers == []  # neither intensity.tif nor a .part temporary
+    assert group_layers(run_group(str(folder))) == {}
+
+
+def test_refuses_to_start_without_inputs(dock, qgis_iface):
+    dock.output_folder.setFilePath("")
+    assert not dock.run_stage("rasterize")
+    assert not dock.runner.is_running()
+    warnings = qgis_iface.messageBar().get_messages(Qgis.MessageLevel.Warning)
+    assert "choose an output folder" in warnings[-1]
+    dock.output_folder.setFilePath("/tmp")
+    assert not dock.run_stage("estimate")  # nothing to estimate from
+    assert "matches_kept.gpkg is missing" in \
+        qgis_iface.messageBar().get_messages(Qgis.MessageLevel.Warning)[-1]
+
+
+def test_settings_are_remembered(dock, qgis_iface, test_scene, tmp_path):
+    from semantic_registration.ui.dock import RegistrationDock
+
+    dock.preset.setCurrentIndex(dock.preset.findData("accurate"))
+    dock.cell_size.setValue(0.05)
+    dock.output_folder.setFilePath(str(tmp_path / "elsewhere"))
+    dock.save_settings()
+    again = RegistrationDock(qgis_iface)
+    assert again.parameters()["preset"] == "accurate"
+    assert again.parameters()["cell_size"] == 0.05
+    assert again.parameters()["output_folder"] == str(tmp_path / "elsewhere")
+    assert again.pc_files.defaultRoot() == os.path.dirname(test_scene["pointcloud"])
+    again.deleteLater()
+    dock.preset.setCurrentIndex(0)
+    dock.cell_size.setValue(0.0)
+    dock.save_settings()
+
+
+def test_stages_one_by_one_fill_the_group(dock, wait, tmp_path):
+    for key in ("rasterize", "segment"):
+        assert dock.run_stage(key), dock.status.text()
+        ok, message = wait(dock.runner)
+        assert ok, message
+    layers = group_layers(run_group(str(tmp_path / "run")))
+    assert set(layers) == {"Intensity (point cloud)", "Ortho markings raster",
+                           "Intensity markings raster", "Ortho markings",
+                           "Intensity markings"}
+    markings = layers["Ortho markings"]
+    assert markings.renderer().type() == "categorizedSymbol"
+    assert markings.renderer().classAttribute() == "class_id"
+    s = dock.summary()
+    assert s["ortho_markings"] == markings.featureCount() > 0
+    assert s["intensity_markings"] == layers["Intensity markings"].featureCount() > 0
+    assert dock._stage_buttons["segment"].text().startswith("✓")
+    assert not dock._stage_buttons["filter"].text().startswith("✓")
+    # rerunning a stage replaces its layers instead of piling up copies
+    assert dock.run_stage("segment")
+    assert wait(dock.runner)[0]
+    assert len(run_group(str(tmp_path / "run")).findLayers()) == 5
+
+
+def _require(key):
+    if not stages.available(key):
+        pytest.skip(f"{stages.ALGORITHMS[key]} is not registered by the provider yet")
+
+
+def _check_chain(folder, test_scene, cp_layer):
+    """The folder's files chain as the stages promise: the transform is the fit on the kept
+    matches, the accuracy is that transform on the control points, and it corrects the
+    scene's misalignment where the matches are (its precision is the engine tests' job)."""
+    f = stages.files(folder)
+    found = read_transform_json(f["transform"])[0]
+    kept, _ = read_matches(f["kept"])
+    refit = fit_transform(kept.src, kept.dst, "affine").transform
+    probe = np.array(raster_grid(test_scene["ortho"]).bounds).reshape(2, 2).mean(axis=0)
+    assert np.allclose(found.apply(*probe), refit.apply(*probe), rtol=0, atol=1e-6)
+    truth = read_transform_json(test_scene["truth"])[0]
+    error = np.hypot(*(np.array(found.apply(*probe)) - np.array(truth.apply(*probe))))
+    assert error < np.hypot(*(np.array(truth.apply(*probe)) - probe))
+    points, _ = read_gpkg(cp_layer.source().split("|")[0])
+    check = assess(found, points)[1]["check"]
+    assert check["n"] == 5
+    assert folder_summary(folder)["accuracy"]["check"]["rmse_2d"] == \
+        pytest.approx(check["rmse_2d"])
+
+
+@pytest.mark.slow
+def test_stage_by_stage_to_the_report(dock, wait, tmp_path, cp_layer, test_scene):
+    _require("match")
+    dock.max_rotation.setValue(0.0)  # the scene turns by 2° at most: skip the search
+    dock.cp_combo.setLayer(cp_layer)
+    folder = str(tmp_path / "run")
+    for key in stages.STAGES:
+        assert dock.run_stage(key), dock.status.text()
+        ok, message = wait(dock.runner, 300)
+        assert ok, message
+        assert stages.done(key, folder)
+    layers = group_layers(run_group(folder))
+    assert {"All matches", "Kept matches", "Rejected matches", "Match residuals (×100)",
+            "Control-point residuals (×100)"} <= set(layers)
+    s = dock.summary()
+    assert s["kept"] + s["rejected"] == s["matches"] and s["kept"] >= 6
+    assert sum(s["rejected_by_reason"].values()) == s["rejected"]
+    _check_chain(folder, test_scene, cp_layer)
+    assert "Check RMSE" in dock.summary_label.text()
+    assert dock.report_path() == stages.files(folder)["report"]
+    assert dock.report_button.isEnabled() and dock.apply_button.isEnabled()
+    kept = layers["Kept matches"]
+    assert kept.renderer().type() == "categorizedSymbol"
+    assert {f["status"] for f in kept.getFeatures()} == {"kept"}
+
+
+@pytest.mark.slow
+def test_full_run_then_apply(dock, wait, tmp_path, cp_layer, test_scene, qgis_iface):
+    _require("all")
+    dock.max_rotation.setValue(0.0)
+    dock.cp_combo.setLayer(cp_layer)
+    folder = str(tmp_path / "run")
+    finished = []
+    dock.run_finished.connect(finished.append)
+    assert dock.run_all()
+    ok, message = wait(dock.runner, 600)
+    assert ok, message
+    assert finished == [folder]
+    layers = group_layers(run_group(folder))
+    assert set(layers) == {stages.LAYERS[k][0] for k in stages.REGISTER_LAYERS}
+    assert not run_group(folder).findLayer(layers["Ortho markings raster"]) \
+        .itemVisibilityChecked()  # class rasters start hidden
+    assert all(stages.done(k, folder) for k in stages.STAGES)
+    _check_chain(folder, test_scene, cp_layer)
+
+    assert dock.apply_transform()
+    ok, message = wait(dock.runner, 300)
+    assert ok, message
+    registered = os.path.join(folder, "registered", "pointcloud_registered.laz")
+    assert os.path.exists(registered)
+    assert registered in qgis_iface.messageBar().get_messages(Qgis.MessageLevel.Success)[-1]
+
+
+def test_a_failing_stage_reports_the_engine_message(dock, wait, tmp_path, qgis_iface):
+    broken = tmp_path / "broken.laz"
+    broken.write_bytes(b"LASF" + b"\0" * 100)
+    dock.pc_files.setFilePath(str(broken))
+    assert dock.run_stage("rasterize")
+    ok, message = wait(dock.runner)
+    assert not ok and message.startswith("Rasterize point cloud failed: point cloud")
+    assert "broken.laz" in message and "broken.laz" in dock.status.text()
+    assert "broken.laz" in qgis_iface.messageBar().get_messages(Qgis.MessageLevel.Critical)[-1]
+    assert not os.path.exists(stages.files(str(tmp_path / "run"))["intensity"])
+    assert dock.run_all_button.isEnabled()  # ready for the next try

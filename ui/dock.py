@@ -1,0 +1,355 @@
+"""The "Semantic Registration" dock: inputs, method, stage-by-stage or full runs, results.
+
+The widgets only collect values: `parameters()` turns them into a plain dict, ui.stages turns
+that into Processing calls, and ui.runner runs those as background tasks. Slots call plain
+methods (`run_stage`, `run_all`, `apply_transform`, `cancel`, `open_report`) that tests call
+directly.
+"""
+import os
+
+from qgis.core import Qgis, QgsApplication, QgsMapLayerProxyModel, QgsMessageLog, QgsSettings
+from qgis.gui import (QgsCollapsibleGroupBox, QgsDockWidget, QgsDoubleSpinBox, QgsFileWidget,
+                      QgsMapLayerComboBox)
+from qgis.PyQt.QtCore import QUrl, pyqtSignal
+from qgis.PyQt.QtGui import QDesktopServices
+from qgis.PyQt.QtWidgets import (QCheckBox, QComboBox, QFormLayout, QGridLayout, QGroupBox,
+                                 QHBoxLayout, QLabel, QProgressBar, QPushButton, QScrollArea,
+                                 QVBoxLayout, QWidget)
+
+from ..core.estimate import MODELS
+from ..processing.alg_rasterize import GROUND
+from . import stages
+from .layers import add_to_group, layer_path, remove_layers_of, run_group
+from .runner import StepRunner
+from .summary import folder_summary, summary_html, summary_line
+
+TITLE = "Semantic Registration"
+SETTINGS = "/semantic_registration/"
+Level = Qgis.MessageLevel
+
+
+class RegistrationDock(QgsDockWidget):
+    run_finished = pyqtSignal(str)  # the output folder, after a successful run
+
+    def __init__(self, iface=None, parent=None):
+        super().__init__(TITLE, parent)
+        self.setObjectName("SemanticRegistrationDock")
+        self.iface = iface
+        self.runner = StepRunner(self)
+        self.last_results = {}
+        self._running_folder = ""
+        self._stage_buttons = {}
+        self._build()
+        self._restore_settings()
+        self.runner.progress.connect(lambda pct: self.progress.setValue(int(round(pct))))
+        self.runner.step_started.connect(lambda step: self.status.setText(f"{step.label} …"))
+        self.runner.step_done.connect(self._load_step_layers)
+        self.runner.finished.connect(self._run_ended)
+        registry = QgsApplication.processingRegistry()
+        registry.providerAdded.connect(self.update_buttons)
+        registry.providerRemoved.connect(self.update_buttons)
+        self.update_buttons()
+        self.refresh_summary()
+
+    # ---- widgets -------------------------------------------------------------------------
+
+    def _build(self):
+        body = QWidget()
+        box = QVBoxLayout(body)
+        box.addWidget(self._inputs_box())
+        box.addWidget(self._method_box())
+        box.addWidget(self._run_box())
+        box.addWidget(self._result_box())
+        box.addStretch(1)
+        scroll = QScrollArea()
+        scroll.setWidgetResizable(True)
+        scroll.setWidget(body)
+        self.setWidget(scroll)
+
+    def _inputs_box(self):
+        group = QGroupBox("Inputs")
+        form = QFormLayout(group)
+        self.ortho_combo = QgsMapLayerComboBox()
+        self.ortho_combo.setFilters(QgsMapLayerProxyModel.Filter.RasterLayer)
+        self.ortho_combo.setAllowEmptyLayer(True)
+        self.ortho_combo.setToolTip("The UAV orthophoto (reference).")
+        form.addRow("Orthophoto", self.ortho_combo)
+        self.pc_files = QgsFileWidget()
+        self.pc_files.setStorageMode(QgsFileWidget.StorageMode.GetMultipleFiles)
+        self.pc_files.setFilter("LAS/LAZ point clouds (*.las *.laz *.LAS *.LAZ)")
+        self.pc_files.setDialogTitle("Point-cloud files of the drive")
+        self.pc_files.fileChanged.connect(self._remember_pointcloud_folder)
+        form.addRow("Point cloud files", self.pc_files)
+        self.pc_layer = QgsMapLayerComboBox()
+        self.pc_layer.setFilters(QgsMapLayerProxyModel.Filter.PointCloudLayer)
+        self.pc_layer.setAllowEmptyLayer(True)
+        self.pc_layer.setToolTip("Used when no file is chosen above: the layer's LAS/LAZ file.")
+        form.addRow("… or layer", self.pc_layer)
+        self.cp_combo = QgsMapLayerComboBox()
+        self.cp_combo.setFilters(QgsMapLayerProxyModel.Filter.PointLayer)
+        self.cp_combo.setAllowEmptyLayer(True)
+        self.cp_combo.setToolTip("Control/check points to assess the result on (optional for "
+                                 "a full run: the kept matches are used otherwise).")
+        form.addRow("Control points", self.cp_combo)
+        return group
+
+    def _method_box(self):
+        group = QGroupBox("Method")
+        form = QFormLayout(group)
+        self.preset = QComboBox()
+        for key, (label, _) in stages.PRESETS.items():
+            self.preset.addItem(label, key)
+        self.preset.currentIndexChanged.connect(self.save_settings)
+        form.addRow("Preset", self.preset)
+        self.cell_size = QgsDoubleSpinBox()
+        self.cell_size.setRange(0.0, 10.0)
+        self.cell_size.setDecimals(3)
+        self.cell_size.setSingleStep(0.01)
+        self.cell_size.setSuffix(" m")
+        self.cell_size.setSpecialValueText("ortho's pixel size")
+        self.cell_size.setClearValue(0.0)
+        form.addRow("Cell size", self.cell_size)
+        self.output_folder = QgsFileWidget()
+        self.output_folder.setStorageMode(QgsFileWidget.StorageMode.GetDirectory)
+        self.output_folder.setDialogTitle("Folder for the run's products")
+        self.output_folder.fileChanged.connect(self.refresh_summary)
+        form.addRow("Output folder", self.output_folder)
+        form.addRow(self._advanced_box())
+        return group
+
+    def _advanced_box(self):
+        group = QgsCollapsibleGroupBox("Advanced")
+        group.setCollapsed(True)
+        form = QFormLayout(group)
+        self.max_offset = QgsDoubleSpinBox()
+        self.max_offset.setRange(0.1, 100.0)
+        self.max_offset.setValue(3.0)
+        self.max_offset.setClearValue(3.0)
+        self.max_offset.setSuffix(" m")
+        form.addRow("Largest offset", self.max_offset)
+        self.max_rotation = QgsDoubleSpinBox()
+        self.max_rotation.setRange(0.0, 180.0)
+        self.max_rotation.setValue(30.0)
+        self.max_rotation.setClearValue(30.0)
+        self.max_rotation.setSuffix(" °")
+        form.addRow("Largest rotation", self.max_rotation)
+        self.transform_model = QComboBox()
+        self.transform_model.addItems(list(MODELS))
+        form.addRow("Transform model", self.transform_model)
+        self.ground = QComboBox()
+        self.ground.addItems(GROUND)
+        form.addRow("Ground selection", self.ground)
+        self.drop_poor = QCheckBox("Drop matches on long lines (poor anchors)")
+        form.addRow(self.drop_poor)
+        self.write_registered = QCheckBox("Full run also writes the registered LAZ")
+        form.addRow(self.write_registered)
+        return group
+
+    def _run_box(self):
+        group = QGroupBox("Run")
+        box = QVBoxLayout(group)
+        grid = QGridLayout()
+        for i, key in enumerate(stages.STAGES):
+            button = QPushButton()
+            button.clicked.connect(lambda _checked, k=key: self.run_stage(k))
+            grid.addWidget(button, i // 3, i % 3)
+            self._stage_buttons[key] = button
+        box.addLayout(grid)
+        self.run_all_button = QPushButton("Run all stages")
+        self.run_all_button.setToolTip("semreg:register: every stage in one background run.")
+        self.run_all_button.clicked.connect(self.run_all)
+        box.addWidget(self.run_all_button)
+        row = QHBoxLayout()
+        self.progress = QProgressBar()
+        self.progress.setRange(0, 100)
+        self.progress.setValue(0)
+        row.addWidget(self.progress, 1)
+        self.cancel_button = QPushButton("Cancel")
+        self.cancel_button.setEnabled(False)
+        self.cancel_button.clicked.connect(self.cancel)
+        row.addWidget(self.cancel_button)
+        box.addLayout(row)
+        self.status = QLabel("Ready.")
+        self.status.setWordWrap(True)
+        box.addWidget(self.status)
+        return group
+
+    def _result_box(self):
+        group = QGroupBox("Result")
+        box = QVBoxLayout(group)
+        self.summary_label = QLabel()
+        self.summary_label.setWordWrap(True)
+        box.addWidget(self.summary_label)
+        row = QHBoxLayout()
+        self.apply_button = QPushButton("Apply to point cloud")
+        self.apply_button.setToolTip("semreg:applytransform: registered copies of the LAS/LAZ "
+                                     "files in <output folder>/registered.")
+        self.apply_button.clicked.connect(self.apply_transform)
+        row.addWidget(self.apply_button)
+        self.report_button = QPushButton("Open report")
+        self.report_button.clicked.connect(self.open_report)
+        row.addWidget(self.report_button)
+        box.addLayout(row)
+        return group
+
+    # ---- parameters and settings ---------------------------------------------------------
+
+    def parameters(self):
+        """The dock's choices as a plain dict (what ui.stages builds the Processing calls from)."""
+        chosen = [p for p in QgsFileWidget.splitFilePaths(self.pc_files.filePath()) if p]
+        pc_layer = self.pc_layer.currentLayer()
+        return {"ortho": layer_path(self.ortho_combo.currentLayer()),
+                "pointclouds": chosen or ([layer_path(pc_layer)] if pc_layer else []),
+                "control_points": layer_path(self.cp_combo.currentLayer()) or None,
+                "preset": self.preset.currentData(),
+                "cell_size": self.cell_size.value() or None,
+                "output_folder": self.output_folder.filePath().strip(),
+                "max_offset": self.max_offset.value(),
+                "max_rotation": self.max_rotation.value(),
+                "model": self.transform_model.currentText(), "ground": self.ground.currentText(),
+                "drop_poor": self.drop_poor.isChecked(),
+                "write_registered": self.write_registered.isChecked()}
+
+    def save_settings(self):
+        s = QgsSettings()
+        s.setValue(SETTINGS + "preset", self.preset.currentData())
+        s.setValue(SETTINGS + "cell_size", self.cell_size.value())
+        if self.output_folder.filePath():
+            s.setValue(SETTINGS + "output_folder", self.output_folder.filePath())
+
+    def _restore_settings(self):
+        # read everything first: setting the preset saves the settings again
+        s = QgsSettings()
+        preset, cell, folder, pc_folder = (s.value(SETTINGS + key, default) for key, default in (
+            ("preset", "fast"), ("cell_size", 0.0), ("output_folder", ""),
+            ("pointcloud_folder", "")))
+        self.cell_size.setValue(float(cell or 0.0))
+        self.output_folder.setFilePath(folder)
+        self.pc_files.setDefaultRoot(pc_folder)
+        self.preset.setCurrentIndex(max(self.preset.findData(preset), 0))
+
+    def _remember_pointcloud_folder(self, value):
+        chosen = [p for p in QgsFileWidget.splitFilePaths(value) if p]
+        if chosen:
+            folder = os.path.dirname(chosen[0])
+            QgsSettings().setValue(SETTINGS + "pointcloud_folder", folder)
+            self.pc_files.setDefaultRoot(folder)
+
+    # ---- runs ----------------------------------------------------------------------------
+
+    def run_stage(self, key):
+        """Start stage `key` (a key of ui.stages.STAGES, or 'all' / 'apply'); False if refused."""
+        if self.runner.is_running():
+            self.message("a run is in progress; wait for it or cancel it", Level.Warning)
+            return False
+        params = self.parameters()
+        problems = ([] if stages.available(key) else
+                    [f"{stages.ALGORITHMS[key]} is not available in this installation"])
+        problems += stages.missing_inputs(key, params)
+        if problems:
+            self.message("; ".join(problems), Level.Warning)
+            return False
+        self._warn_unsaved_control_points()
+        try:
+            steps = stages.stage_steps(key, params)
+        except (ValueError, OSError, RuntimeError) as exc:
+            self.message(str(exc), Level.Critical)
+            return False
+        self.save_settings()
+        remove_layers_of(stages.written_files(steps))
+        self.last_results = {}
+        self._running_folder = params["output_folder"]
+        self.progress.setValue(0)
+        self._set_running(True)
+        self.runner.start(steps)
+        return True
+
+    def run_all(self):
+        return self.run_stage("all")
+
+    def apply_transform(self):
+        return self.run_stage("apply")
+
+    def cancel(self):
+        if self.runner.is_running():
+            self.status.setText("Cancelling …")
+            self.runner.cancel()
+
+    def _warn_unsaved_control_points(self):
+        layer = self.cp_combo.currentLayer()
+        if layer is not None and layer.isModified():
+            self.message(f"{layer.name()} has unsaved edits; the stages read the saved file",
+                         Level.Warning)
+
+    def _load_step_layers(self, step, results):
+        self.last_results.update(results)
+        group = run_group(self._running_folder)
+        for spec in step.layers:
+            add_to_group(group, spec)
+
+    def _run_ended(self, ok, message):
+        self._set_running(False)
+        self.refresh_summary()
+        if ok:
+            self.status.setText("Done.")
+            files = self.last_results.get("OUTPUT_FILES")
+            detail = ", ".join(files) if files else summary_line(self.summary())
+            self.message(detail or "finished", Level.Success)
+            self.run_finished.emit(self._running_folder)
+        elif message == "cancelled":
+            self.status.setText("Cancelled; no partial output was kept.")
+            self.progress.setValue(0)
+            self.message("run cancelled", Level.Info)
+        else:
+            self.status.setText(message)
+            self.message(message, Level.Critical)
+
+    def _set_running(self, running):
+        self.cancel_button.setEnabled(running)
+        self.update_buttons(running=running)
+
+    def update_buttons(self, *_, running=None):
+        """Enable what can run now; tick the stages whose files are in the output folder."""
+        running = self.runner.is_running() if running is None else running
+        folder = self.output_folder.filePath().strip()
+        for i, (key, button) in enumerate(self._stage_buttons.items()):
+            ok = stages.available(key)
+            button.setEnabled(ok and not running)
+            button.setToolTip(stages.ALGORITHMS[key] + ("" if ok else " is not available"))
+            mark = "✓ " if folder and stages.done(key, folder) else ""
+            button.setText(f"{mark}{i + 1} {stages.STAGES[key]}")
+        self.run_all_button.setEnabled(stages.available("all") and not running)
+        f = stages.files(folder) if folder else {}
+        self.apply_button.setEnabled(bool(f) and os.path.exists(f["transform"]) and not running)
+        self.report_button.setEnabled(bool(f) and os.path.exists(f["report"]))
+
+    # ---- results -------------------------------------------------------------------------
+
+    def summary(self):
+        """Figures of the output folder's products (ui.summary.folder_summary)."""
+        folder = self.output_folder.filePath().strip()
+        return folder_summary(folder) if folder and os.path.isdir(folder) else {}
+
+    def refresh_summary(self, *_):
+        self.summary_label.setText(summary_html(self.summary()))
+        self.update_buttons()
+
+    def report_path(self):
+        folder = self.output_folder.filePath().strip()
+        path = stages.files(folder)["report"] if folder else ""
+        return path if path and os.path.exists(path) else None
+
+    def open_report(self):
+        path = self.report_path()
+        if path is None:
+            self.message("no report in the output folder yet; run the Assess stage",
+                         Level.Warning)
+            return False
+        return QDesktopServices.openUrl(QUrl.fromLocalFile(path))
+
+    def message(self, text, level=Level.Info):
+        """To the QGIS log always, and to the message bar when there is a QGIS window."""
+        QgsMessageLog.logMessage(text, TITLE, level)
+        if self.iface is not None:
+            self.iface.messageBar().pushMessage(TITLE, text, level, 8)
+

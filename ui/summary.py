@@ -1,0 +1,128 @@
+"""What a run folder holds, in figures: counts of markings and matches, transform and RMSE.
+
+Read from the files themselves, so the summary is the same whether the stages ran one by one,
+all at once, or in an earlier session.
+"""
+import json
+import os
+from collections import Counter
+
+from qgis.core import QgsFeatureRequest, QgsRasterLayer, QgsVectorLayer
+
+from ..core.transform import read_transform_json
+from .stages import files
+
+
+def _count(path):
+    if not os.path.exists(path):
+        return None
+    layer = QgsVectorLayer(path, "", "ogr")
+    return layer.featureCount() if layer.isValid() else None
+
+
+def _reasons(path):
+    layer = QgsVectorLayer(path, "", "ogr")
+    if not layer.isValid() or "reason" not in layer.fields().names():
+        return {}
+    request = QgsFeatureRequest().setFlags(QgsFeatureRequest.Flag.NoGeometry)
+    request.setSubsetOfAttributes(["reason"], layer.fields())
+    return dict(Counter(str(f["reason"] or "?") for f in layer.getFeatures(request)))
+
+
+def _transform(path):
+    affine, crs, doc = read_transform_json(path)
+    ox, oy = (doc.get("conditioning_origin") or {}).get("src", (0.0, 0.0))
+    tx, ty = affine.apply(ox, oy)
+    parts = affine.decompose()
+    res = doc.get("residuals") or {}
+    return {"n": res.get("n"), "rmse_2d": res.get("rmse_2d"), "crs": crs,
+            "shift": (float(tx - ox), float(ty - oy)), "rotation_deg": parts["rotation_deg"],
+            "scale_ppm": 1e6 * ((parts["scale_x"] + parts["scale_y"]) / 2 - 1.0),
+            "warnings": doc.get("warnings") or []}
+
+
+def _accuracy(path):
+    with open(path, encoding="utf-8") as fh:
+        summary = json.load(fh)["summary"]
+    return {group: {"n": summary[group].get("n"), "rmse_2d": summary[group].get("rmse_2d")}
+            for group in ("control", "check")}
+
+
+def folder_summary(folder):
+    """Figures of the products present in `folder` (keys only for files that exist)."""
+    f = files(folder)
+    out = {}
+    if os.path.exists(f["intensity"]):
+        layer = QgsRasterLayer(f["intensity"], "")
+        out["intensity"] = {"width": layer.width(), "height": layer.height(),
+                            "cell": layer.rasterUnitsPerPixelX()}
+    for key in ("ortho_markings", "intensity_markings", "matches", "kept", "rejected"):
+        n = _count(f[key])
+        if n is not None:
+            out[key] = n
+    if "rejected" in out:
+        out["rejected_by_reason"] = _reasons(f["rejected"])
+    if os.path.exists(f["transform"]):
+        out["transform"] = _transform(f["transform"])
+    if os.path.exists(f["report_json"]):
+        out["accuracy"] = _accuracy(f["report_json"])
+    if os.path.exists(f["report"]):
+        out["report"] = f["report"]
+    return out
+
+
+def _cm(value):
+    return "–" if value is None else f"{100 * value:.1f} cm"
+
+
+def summary_rows(s):
+    """(label, value) rows of a folder summary, in pipeline order."""
+    rows = []
+    if "intensity" in s:
+        i = s["intensity"]
+        rows.append(("Intensity", f"{i['width']} × {i['height']} px, {100 * i['cell']:.1f} cm"))
+    found = [f"{s[k]} {side}" for k, side in (("ortho_markings", "ortho"),
+                                              ("intensity_markings", "intensity")) if k in s]
+    if found:
+        rows.append(("Markings", " · ".join(found)))
+    if "matches" in s:
+        split = (f": {s['kept']} kept, {s['rejected']} rejected"
+                 if "kept" in s and "rejected" in s else "")
+        rows.append(("Matches", f"{s['matches']}{split}"))
+    if s.get("rejected_by_reason"):
+        rows.append(("Rejected by", ", ".join(f"{k} {v}" for k, v in
+                                              sorted(s["rejected_by_reason"].items()))))
+    if "transform" in s:
+        t = s["transform"]
+        rows.append(("Match RMSE", f"{_cm(t['rmse_2d'])} ({t['n']} matches)"))
+        rows.append(("Correction", f"shift {t['shift'][0]:+.3f}, {t['shift'][1]:+.3f} m · "
+                                   f"rotation {t['rotation_deg']:+.3f}° · "
+                                   f"scale {t['scale_ppm']:+.0f} ppm"))
+    if "accuracy" in s:
+        for group in ("control", "check"):
+            a = s["accuracy"][group]
+            if a["n"]:
+                rows.append((f"{group.capitalize()} RMSE", f"{_cm(a['rmse_2d'])} "
+                                                           f"({a['n']} points)"))
+    return rows
+
+
+def summary_line(s):
+    """The run's outcome in one line, for the message bar."""
+    parts = [f"{s['kept']} matches kept"] if "kept" in s else []
+    check = s.get("accuracy", {}).get("check", {})
+    if check.get("n"):
+        parts.append(f"check RMSE {_cm(check['rmse_2d'])}")
+    elif "transform" in s:
+        parts.append(f"match RMSE {_cm(s['transform']['rmse_2d'])}")
+    return ", ".join(parts)
+
+
+def summary_html(s):
+    """The summary as a small HTML table for a QLabel."""
+    rows = summary_rows(s)
+    if not rows:
+        return "<i>No results in this folder yet.</i>"
+    body = "".join(f"<tr><td><b>{label}</b>&nbsp;&nbsp;</td><td>{value}</td></tr>"
+                   for label, value in rows)
+    return f"<table>{body}</table>"
