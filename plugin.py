@@ -86,7 +86,7 @@ class SemregPlugin:
                 self.iface.removePluginMenu(MENU, action)
                 self.iface.removeToolBarIcon(action)
             if self.dock is not None:
-                self.dock.cancel()
+                self.dock.runner.shutdown()
             if self.editor is not None:
                 self.editor.unload()
             for dock in (self.dock, self.editor):

@@ -85,12 +85,17 @@ class MatchFeaturesAlgorithm(SemregAlgorithm):
         p(QgsProcessingParameterNumber("CONSISTENCY", self.tr("Consistency tolerance (m)"),
                                        Number.Double, optional=True, minValue=0.0),
           "Per window, keep the matches within this distance of the residual most matches "
-          "agree on after the coarse alignment. Default: 8 cells. 0 turns it off.",
+          "agree on after the coarse alignment. Default: 4 cells. 0 turns it off.",
           advanced=True)
         p(QgsProcessingParameterNumber("MIN_SCORE", self.tr("Least match score"), Number.Double,
                                        0.1, minValue=0.0, maxValue=1.0),
           "Matches scoring below this (matcher confidence, or SIFT's ratio-test margin) are "
           "dropped.", advanced=True)
+        p(QgsProcessingParameterNumber("MAX_KEYPOINTS", self.tr("Keypoints per image"),
+                                       Number.Integer, 0, minValue=0, maxValue=8192),
+          "The strongest keypoints kept per window image; fewer is faster (the learned "
+          "matchers' time grows with the square). 0: the method's default (1536 learned, "
+          "4096 SIFT).", advanced=True)
         p(QgsProcessingParameterNumber("MIN_MARKING_SHARE", self.tr("Least marking share"),
                                        Number.Double, 0.002, minValue=0.0, maxValue=1.0),
           "A window is skipped when a semantic raster marks less than this share of its "
@@ -142,6 +147,7 @@ class MatchFeaturesAlgorithm(SemregAlgorithm):
             consistency=number("CONSISTENCY"),
             min_score=self.parameterAsDouble(parameters, "MIN_SCORE", context),
             min_marking_share=self.parameterAsDouble(parameters, "MIN_MARKING_SHARE", context),
+            max_keypoints=self.parameterAsInt(parameters, "MAX_KEYPOINTS", context) or None,
             detector_model=self.parameterAsFile(parameters, "DETECTOR_MODEL", context) or None,
             matcher_model=self.parameterAsFile(parameters, "MATCHER_MODEL", context) or None,
             progress=progress_for(feedback))

@@ -10,12 +10,14 @@ mkdir -p "$out"
 echo "demo: generating the synthetic demo scene (seed 7, 80 m of road, 2 cm ortho) ..."
 run semreg:syntheticscene -- SEED=7 LENGTH=80 OUTPUT_FOLDER="$out/scene"
 
-echo "demo: rasterizing the point cloud's ground intensity on the ortho grid ..."
-run semreg:rasterizepointcloud -- POINTCLOUDS="$out/scene/pointcloud.laz" \
-  REFERENCE="$out/scene/ortho.tif" OUTPUT="$out/intensity.tif"
+echo "demo: registering the point cloud to the ortho (semreg:register) ..."
+run semreg:register -- ORTHO="$out/scene/ortho.tif" POINTCLOUDS="$out/scene/pointcloud.laz" \
+  CONTROL_POINTS="$out/scene/control_points.gpkg" WRITE_REGISTERED=true \
+  OUTPUT_FOLDER="$out/run"
 
-.venv/bin/python scripts/demo_figure.py "$out/scene/ortho.tif" "$out/intensity.tif" \
+.venv/bin/python scripts/demo_figure.py "$out/scene/ortho.tif" "$out/run/intensity.tif" \
   "$out/demo_side_by_side.png"
+.venv/bin/python scripts/demo_summary.py "$out/scene" "$out/run"
 
 cat <<MSG
 demo: done. Outputs in $out:
@@ -24,6 +26,9 @@ demo: done. Outputs in $out:
   scene/truth_transform.json    what registration must recover
   scene/markings_truth.gpkg     marking polygons with their class
   scene/control_points.gpkg     control points (also scene/control_points.points)
-  intensity.tif                 ground intensity raster on the ortho grid (+ point counts)
+  run/                          every product of semreg:register: intensity.tif, semantic
+                                rasters and markings, matches (kept/rejected), transform.json,
+                                matches_kept.points, report.html, run_manifest.json,
+                                registered/pointcloud_registered.laz
   demo_side_by_side.png         ortho and intensity side by side
 MSG

@@ -139,6 +139,18 @@ class Workspace:
                             f"1:{self.canvas.scale():,.0f}     {crs.authid()}")
         settle()
 
+    def close(self):
+        """Delete the window (and the docks in it) while Qt is still up."""
+        from qgis.core import QgsProject
+        from qgis.PyQt.QtCore import QCoreApplication, QEvent
+        from qgis.PyQt.QtWidgets import QApplication
+
+        self.window.close()
+        self.window.deleteLater()
+        QCoreApplication.sendPostedEvents(None, QEvent.Type.DeferredDelete)
+        QgsProject.instance().clear()
+        QApplication.processEvents()
+
     def grab(self, path):
         self.render()
         self.window.grab().save(path)
@@ -316,6 +328,7 @@ def main(folder=None):
     scene = make_scene(folder)
     dock, control = dock_screenshot(ws, scene, folder)
     control_points_screenshot(ws, dock, control, folder)
+    ws.close()
     app.exitQgis()
 
 

@@ -1,8 +1,8 @@
 """Runs Processing algorithms in the background, one after another, as QGIS tasks.
 
 The GUI thread only creates tasks and receives their signals; each algorithm runs inside a
-QgsProcessingAlgRunnerTask on a worker thread. A task holds references to its context and
-feedback, so the runner keeps them (and the algorithm) alive until the next run starts.
+QgsProcessingAlgRunnerTask on a worker thread. The task uses the context and feedback it is
+given without owning them, so the runner keeps them alive until the task has reported.
 """
 from dataclasses import dataclass, field
 
@@ -34,16 +34,21 @@ class RecordingFeedback(QgsProcessingFeedback):
 
 @dataclass
 class _Running:
+    serial: int
     step: Step
     task: object
-    alg: object
     context: object
     feedback: RecordingFeedback
     done: bool = False
 
 
 class StepRunner(QObject):
-    """Runs a list of Steps in order; stops at the first failure or on cancel."""
+    """Runs a list of Steps in order; stops at the first failure or on cancel.
+
+    A step's context and feedback are released as soon as its task has reported: a context
+    that outlives QGIS (e.g. collected at interpreter exit) crashes when it closes the layers
+    it opened. Signal handlers get the step's serial number, not the step, for the same reason.
+    """
 
     progress = pyqtSignal(float)          # 0..100 over the whole list
     step_started = pyqtSignal(object)     # Step
@@ -52,9 +57,8 @@ class StepRunner(QObject):
 
     def __init__(self, parent=None):
         super().__init__(parent)
-        self._steps, self._index = [], 0
+        self._steps, self._index, self._serial = [], 0, 0
         self._current = None
-        self._keep = []
         self.cancelled = False
 
     def is_running(self):
@@ -63,7 +67,7 @@ class StepRunner(QObject):
     def start(self, steps):
         if self.is_running():
             raise RuntimeError("a run is already in progress; cancel it first")
-        self._steps, self._index, self._keep, self.cancelled = list(steps), 0, [], False
+        self._steps, self._index, self.cancelled = list(steps), 0, False
         self._start_next()
 
     def cancel(self):
@@ -72,6 +76,18 @@ class StepRunner(QObject):
         if self._current is not None:
             self._current.feedback.cancel()
             self._current.task.cancel()
+
+    def shutdown(self, timeout_ms=30000):
+        """Cancel and wait for the running task (plugin unload): nothing may outlive us."""
+        running = self._current
+        if running is None:
+            return
+        self.cancel()
+        try:
+            running.task.waitForFinished(timeout_ms)
+        except RuntimeError:  # the task manager already deleted the finished task
+            pass
+        self._current = None
 
     def _start_next(self):
         if self._index >= len(self._steps):
@@ -92,37 +108,45 @@ class StepRunner(QObject):
             return
         feedback = RecordingFeedback()
         task = QgsProcessingAlgRunnerTask(alg, step.params, context, feedback)
-        running = _Running(step, task, alg, context, feedback)
-        self._current = running
-        self._keep.append(running)
-        feedback.progressChanged.connect(lambda percent: self._on_progress(running, percent))
-        task.executed.connect(lambda ok, results: self._step_finished(running, ok, results))
+        self._serial += 1
+        serial = self._serial
+        self._current = _Running(serial, step, task, context, feedback)
+        feedback.progressChanged.connect(lambda percent: self._on_progress(serial, percent))
+        task.executed.connect(lambda ok, results: self._step_finished(serial, ok, results))
         # a task cancelled before it started never emits `executed`
         task.taskTerminated.connect(
-            lambda: QTimer.singleShot(0, lambda: self._step_finished(running, False, {})))
+            lambda: QTimer.singleShot(0, lambda: self._step_finished(serial, False, {})))
         self.step_started.emit(step)
         QgsApplication.taskManager().addTask(task)
 
-    def _on_progress(self, running, percent):
+    def _running(self, serial):
+        """The current step if `serial` is its number and it has not reported yet."""
+        running = self._current
+        return running if running is not None and running.serial == serial \
+            and not running.done else None
+
+    def _on_progress(self, serial, percent):
         # reports arrive queued from the worker: drop late ones of a finished step
-        if running is self._current and not running.done:
+        if self._running(serial) is not None:
             self.progress.emit(100.0 * (self._index + percent / 100.0) / len(self._steps))
 
-    def _step_finished(self, running, ok, results):
-        if running.done or running is not self._current:
+    def _step_finished(self, serial, ok, results):
+        running = self._running(serial)
+        if running is None:
             return
         running.done = True
-        if self.cancelled or running.feedback.isCanceled():
+        errors = [e for e in running.feedback.errors if e.strip()]
+        cancelled = self.cancelled or running.feedback.isCanceled()
+        self._current = None  # releases the context and feedback (see the class docstring)
+        if cancelled:
             self._end(False, "cancelled")
-            return
-        if not ok:
-            errors = [e for e in running.feedback.errors if e.strip()]
+        elif not ok:
             self._end(False, f"{running.step.label} failed: "
                              f"{errors[-1] if errors else 'see the Processing log'}")
-            return
-        self.step_done.emit(running.step, dict(results))
-        self._index += 1
-        self._start_next()
+        else:
+            self.step_done.emit(running.step, dict(results))
+            self._index += 1
+            self._start_next()
 
     def _end(self, ok, message):
         self._current = None

@@ -6,19 +6,23 @@ from .onnx_models import OnnxMethod, shipped_pair
 METHODS = ("xfeat_lighterglue", "aliked_lightglue", "sift_flann", "rootsift_flann",
            "custom_onnx")
 PRESETS = {"xfeat_lighterglue": "fast", "aliked_lightglue": "accurate"}
+LEARNED_KEYPOINTS = 1536   # of the 2048 the shipped detectors give: the matcher then takes
+                           # ~40 % less time, for ~15 % fewer matches
+SIFT_KEYPOINTS = 4096
 
 
 def make_method(name, detector_model=None, matcher_model=None, threads=2, max_keypoints=None):
     """A method object with detect(image) and pair(f0, f1) (see features.py).
 
-    max_keypoints: the strongest keypoints kept per image (None: all the detector gives; SIFT
-    4096).
+    max_keypoints: the strongest keypoints kept per image (None: the method's default).
     """
+    if name in ("sift_flann", "rootsift_flann"):
+        return SiftFlann(root=name == "rootsift_flann",
+                         max_keypoints=max_keypoints or SIFT_KEYPOINTS)
+    max_keypoints = max_keypoints or LEARNED_KEYPOINTS
     if name in PRESETS:
         return OnnxMethod(name, *shipped_pair(PRESETS[name]), threads=threads,
                           max_keypoints=max_keypoints)
-    if name in ("sift_flann", "rootsift_flann"):
-        return SiftFlann(root=name == "rootsift_flann", max_keypoints=max_keypoints or 4096)
     if name == "custom_onnx":
         if not detector_model or not matcher_model:
             raise InputError("method custom_onnx needs a detector and a matcher ONNX file; "

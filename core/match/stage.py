@@ -25,7 +25,7 @@ from .views import IDENTITY, common_grid, plan_windows
 
 MATCH_ON = ("semantic", "original")
 MIN_DATA_SHARE = 0.05     # a side without a semantic raster needs this much data in a window
-CONSISTENCY_CELLS = 8.0   # default tolerance of the consistency gate, in common cells
+CONSISTENCY_CELLS = 4.0   # default tolerance of the consistency gate, in common cells
 
 
 def match_features(reference, target, *, reference_semantic=None, target_semantic=None,
@@ -51,14 +51,14 @@ def match_features(reference, target, *, reference_semantic=None, target_semanti
     search_windows: how many windows rich in markings (spread out) the coarse alignment uses.
     consistency: tolerance (map units) of the gate that keeps, per window, the matches that
         agree with the window's common residual from the coarse alignment (removes matches off
-        by one repeat of a pattern); default 8 cells; 0 turns it off.
+        by one repeat of a pattern); default 4 cells; 0 turns it off.
     min_marking_share: a window is skipped when a side's semantic raster marks less than this
         share of its cells.
     min_score: matches below this score (matcher confidence, or SIFT's ratio margin) are
         dropped.
-    max_keypoints: strongest keypoints kept per image (None: all the detector gives, 2048 for
-        the shipped models, 4096 for SIFT); fewer is faster (the matcher's cost grows with the
-        square).
+    max_keypoints: strongest keypoints kept per image (None: the method's default, 1536 for
+        the learned methods, 4096 for SIFT); fewer is faster (the learned matchers' cost grows
+        with the square).
     threads: onnxruntime intra-op threads.
     Returns (Matches, summary): the summary holds the common cell and grid, windows planned,
     matched and skipped, the rotation search (consistent matches per angle), rotation_deg and

@@ -193,3 +193,19 @@ def test_a_failing_stage_reports_the_engine_message(dock, wait, tmp_path, qgis_i
     assert "broken.laz" in qgis_iface.messageBar().get_messages(Qgis.MessageLevel.Critical)[-1]
     assert not os.path.exists(stages.files(str(tmp_path / "run"))["intensity"])
     assert dock.run_all_button.isEnabled()  # ready for the next try
+
+
+def test_shutdown_mid_run_waits_for_the_task(dock, tmp_path):
+    from qgis.core import QgsApplication
+
+    ended = []
+    dock.runner.finished.connect(lambda ok, message: ended.append(ok))
+    assert dock.run_stage("rasterize")
+    dock.runner.shutdown()  # what plugin unload does
+    assert not dock.runner.is_running()
+    for _ in range(20):  # the task's late signals reach a runner that has let go
+        QgsApplication.processEvents()
+    assert ended in ([], [False])  # at most one 'cancelled', never a success
+    assert QgsApplication.taskManager().countActiveTasks() == 0
+    folder = tmp_path / "run"
+    assert not folder.exists() or [n for n in os.listdir(folder) if ".part" in n] == []
