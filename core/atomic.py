@@ -3,6 +3,7 @@
 A cancelled or failed run therefore leaves no half-written file under the final name.
 """
 import contextlib
+import json
 import os
 import shutil
 import tempfile
@@ -38,6 +39,18 @@ def atomic_path(final_path):
         _remove(tmp)
         for side in (tmp + ".aux.xml", tmp + "-journal", tmp + "-wal", tmp + "-shm"):
             _remove(side)
+
+
+def write_text(path, text):
+    """Write a text file atomically."""
+    with atomic_path(path) as tmp:
+        with open(tmp, "w", encoding="utf-8", newline="") as fh:
+            fh.write(text)
+
+
+def write_json(path, doc, default=None):
+    """Write a JSON document atomically, indented; `default` as for json.dump."""
+    write_text(path, json.dumps(doc, indent=2, default=default))
 
 
 def _remove(path):

@@ -4,7 +4,6 @@ Each stage writes ordinary files that the stage algorithms also read, so a run c
 or redone stage by stage. The run manifest records inputs, parameters, versions, model hashes
 and timings per stage.
 """
-import json
 import os
 import platform
 import time
@@ -12,7 +11,7 @@ from dataclasses import asdict, dataclass
 
 from .apply import apply_to_las, registered_name
 from .assess import run_assessment
-from .atomic import atomic_path, check_not_input
+from .atomic import check_not_input, write_json
 from .controlpoints import ControlPoint
 from .errors import InputError
 from .estimate import estimate_outputs, fit_transform
@@ -114,7 +113,7 @@ def register(ortho, pointclouds, folder, params=None, progress=NO_PROGRESS):
         paths["registered"] = run.stage("apply", 0.05, lambda p: _apply_all(
             pointclouds, folder, fit.transform, p))
     manifest = _manifest(ortho, pointclouds, params, run, doc, paths)
-    _write_json(paths["manifest"], manifest)
+    write_json(paths["manifest"], manifest, default=str)
     progress.set(1.0)
     return paths, manifest
 
@@ -197,9 +196,3 @@ def _manifest(ortho, pointclouds, params, run, doc, paths):
             "transform": {k: doc[k] for k in ("a", "b", "c", "d", "e", "f", "crs")},
             "residuals": doc["residuals"], "warnings": doc["warnings"],
             "outputs": {k: v for k, v in paths.items() if k != "manifest"}}
-
-
-def _write_json(path, doc):
-    with atomic_path(path) as tmp:
-        with open(tmp, "w", encoding="utf-8") as fh:
-            json.dump(doc, fh, indent=2, default=str)

@@ -9,7 +9,7 @@ import json
 
 import numpy as np
 
-from .atomic import atomic_path
+from .atomic import write_text
 
 CSV_FIELDS = ["gcp_id", "role", "origin", "src_x", "src_y", "dst_x", "dst_y", "dx", "dy", "d2",
               "loo_dx", "loo_dy"]
@@ -19,22 +19,16 @@ def write_reports(rows, summary, json_path=None, csv_path=None, html_path=None, 
                   extra=None):
     """Write whichever of the three report files is given a path."""
     if json_path:
-        _write_text(json_path, json.dumps({"summary": summary, "points": rows,
+        write_text(json_path, json.dumps({"summary": summary, "points": rows,
                                            **(extra or {})}, indent=2))
     if csv_path:
         buf = io.StringIO()
         writer = csv.DictWriter(buf, CSV_FIELDS, extrasaction="ignore")
         writer.writeheader()
         writer.writerows(rows)
-        _write_text(csv_path, buf.getvalue())
+        write_text(csv_path, buf.getvalue())
     if html_path:
-        _write_text(html_path, _html(rows, summary, title, extra or {}))
-
-
-def _write_text(path, text):
-    with atomic_path(path) as tmp:
-        with open(tmp, "w", encoding="utf-8", newline="") as fh:
-            fh.write(text)
+        write_text(html_path, _html(rows, summary, title, extra or {}))
 
 
 def _fmt(v):

@@ -10,7 +10,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from .atomic import atomic_path
+from .atomic import write_json
 from .errors import InputError
 
 REQUIRED_KEYS = ("type", "a", "b", "c", "d", "e", "f", "crs", "direction")
@@ -77,9 +77,7 @@ class Affine:
 def write_transform_json(path, affine, crs, **extra):
     """Write the transform JSON atomically; extra keys go alongside the seven of the contract."""
     doc = affine.to_dict(crs, decomposition=affine.decompose(), **extra)
-    with atomic_path(path) as tmp:
-        with open(tmp, "w", encoding="utf-8") as fh:
-            json.dump(doc, fh, indent=2)
+    write_json(path, doc)
     return doc
 
 

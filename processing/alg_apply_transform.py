@@ -1,5 +1,4 @@
 """semreg:applytransform — registered copies of point clouds, rasters and vector layers."""
-import json
 import os
 
 from qgis.core import (QgsProcessing, QgsProcessingOutputMultipleLayers,
@@ -8,7 +7,7 @@ from qgis.core import (QgsProcessing, QgsProcessingOutputMultipleLayers,
                        QgsProcessingParameterMultipleLayers, QgsProcessingParameterString)
 
 from ..core.apply import apply_to_files, pdal_matrix
-from ..core.atomic import atomic_path
+from ..core.atomic import write_json
 from ..core.transform import read_transform_json
 from .base import SemregAlgorithm, progress_for
 
@@ -47,8 +46,7 @@ class ApplyTransformAlgorithm(SemregAlgorithm):
                                  self.parameterAsString(parameters, "SUFFIX", context),
                                  progress_for(feedback))
         matrix = pdal_matrix(transform)
-        with atomic_path(os.path.join(folder, "pdal_transformation.json")) as tmp:
-            with open(tmp, "w", encoding="utf-8") as fh:
-                json.dump({"pipeline": [{"type": "filters.transformation", "matrix": matrix}],
-                           "crs": crs}, fh, indent=2)
+        write_json(os.path.join(folder, "pdal_transformation.json"),
+                   {"pipeline": [{"type": "filters.transformation", "matrix": matrix}],
+                    "crs": crs})
         return {"OUTPUT_FILES": outputs, "PDAL_MATRIX": matrix, "OUTPUT_FOLDER": folder}

@@ -8,7 +8,6 @@ Files (names fixed, so tests, the demo and the bench find them):
   control_points.gpkg      marking corners in both systems (DESIGN.md schema), + .points
   scene.json               parameters, file list and the misalignment, for the record
 """
-import json
 import math
 import os
 from dataclasses import asdict, dataclass
@@ -16,7 +15,7 @@ from dataclasses import asdict, dataclass
 import numpy as np
 from shapely.geometry import Point
 
-from ..atomic import atomic_path
+from ..atomic import write_json
 from ..classes import BY_ID
 from ..controlpoints import ControlPoint, write_gpkg, write_points_file
 from ..progress import NO_PROGRESS
@@ -92,9 +91,9 @@ def generate_scene(folder, params=None, progress=NO_PROGRESS):
     write_points_file(paths["points"], points, wkt)
     write_transform_json(paths["truth"], truth, params.crs, source="synthetic scene truth",
                          seed=params.seed, drift_per_100m=list(params.drift_per_100m))
-    _write_json(paths["scene"], {"params": asdict(params), "files": FILES,
-                                 "misalignment": mis.to_dict(params.crs),
-                                 "pointcloud": drive})
+    write_json(paths["scene"], {"params": asdict(params), "files": FILES,
+                                "misalignment": mis.to_dict(params.crs), "pointcloud": drive},
+               default=float)
     progress.set(1.0)
     return paths
 
@@ -104,12 +103,6 @@ def _write_markings(path, layout, wkt):
     feats = ((m.geometry, {"class_id": m.class_id, "class_name": BY_ID[m.class_id].name,
                            "wear": m.wear, "paint": m.color}) for m in layout.markings)
     write_layer(path, "markings", "Polygon", fields, feats, wkt)
-
-
-def _write_json(path, doc):
-    with atomic_path(path) as tmp:
-        with open(tmp, "w", encoding="utf-8") as fh:
-            json.dump(doc, fh, indent=2, default=float)
 
 
 def control_points(layout, mis, params):
