@@ -11,10 +11,12 @@ poles (synthetic.ortho.covered_area); in the intensity raster, on cells with dat
 polygons are moved into point-cloud coordinates by the scene's misalignment. Intersections and
 unions are summed over the seeds. A false positive is a marking pixel (anywhere the raster has
 data, roofs and cars included) where the truth has none; its share is taken of the visible
-truth marking area and split by where it falls. The big raster is a VRT mosaic of one scene's
-ortho; each big run is a fresh subprocess reporting its own peak RSS. The onnx timing uses the
-tiny rule-based test model (tests/data/tiny_yoloseg.onnx): it measures tiling, I/O, decoding
-and stitching, not a real network.
+truth marking area and split by where it falls: within EDGE_BAND of a truth marking (an
+outline drawn a pixel or two fat, which the IoU counts already), or on cars, shadow edges,
+kerbs and elsewhere (the background false positives proper). The big raster is a VRT
+mosaic of one scene's ortho; each big run is a fresh subprocess reporting its own peak RSS.
+The onnx timing uses the tiny rule-based test model (tests/data/tiny_yoloseg.onnx): it
+measures tiling, I/O, decoding and stitching, not a real network.
 """
 import argparse
 import json
@@ -24,6 +26,7 @@ import subprocess
 import sys
 import time
 
+import cv2
 import numpy as np
 
 CACHE = "/tmp/semreg-bench-segment"
@@ -35,6 +38,7 @@ GOALS = {"pedestrian_crossing": 0.8, "straight_arrow": 0.8, "straight_left_arrow
 FP_GOAL = 0.05
 MIN_TRUTH = 0.5            # m² of visible truth per seed below which a class's IoU is noise
 KERB_BAND = 0.3            # m either side of the carriageway's edge
+EDGE_BAND = 0.06           # m: false positives this close to a truth marking are its outline
 
 
 def main():
@@ -137,7 +141,9 @@ def _evaluate(folder, sensor):
         stats["union"][c] += (t | p).sum()
         stats["truth"][c] += t.sum()
     fp = (pred > 0) & (truth == 0) & valid
-    stats["fp"] = _fp_by_place(fp, grid, layout, scene, sensor)
+    edge = cv2.distanceTransform((truth == 0).astype(np.uint8), cv2.DIST_L2, 3) * grid.dx
+    stats["fp"] = {"marking edges": float((fp & (edge <= EDGE_BAND)).sum()),
+                   **_fp_by_place(fp & (edge > EDGE_BAND), grid, layout, scene, sensor)}
     stats["marking"] = float(((truth > 0) & seen).sum())
     stats["cell_area"] = grid.dx * grid.dy
     return stats, seconds, grid.width * grid.height / 1e6
@@ -284,7 +290,9 @@ def _print_fp(totals):
     for sensor, t in totals.items():
         fp = t["fp"]
         parts = ", ".join(f"{k} {v / t['marking']:.1%}" for k, v in fp.items())
-        print(f"  {sensor:9s} {sum(fp.values()) / t['marking']:6.1%}  ({parts})")
+        background = sum(v for k, v in fp.items() if k != "marking edges")
+        print(f"  {sensor:9s} {sum(fp.values()) / t['marking']:6.1%}  background "
+              f"{background / t['marking']:5.1%}  ({parts})")
 
 
 if __name__ == "__main__":

@@ -2,7 +2,9 @@
 
 Map coordinates run into the millions; squaring them in normal equations loses digits, so the
 fit works on coordinates relative to the pairs' centroids and converts back at the end.
-Models: `affine` (6 parameters), `similarity` (4), `translation` (2).
+Models: `affine` (6 parameters), `similarity` (4), `translation` (2), and `auto`, which takes
+the affine only where the pairs cover an area and show its two extra parameters (shear, a
+second scale) are real: see select_model.
 """
 from dataclasses import dataclass, field
 
@@ -15,6 +17,11 @@ from .transform import Affine, write_transform_json
 from .vector_io import write_layer
 
 MODELS = {"affine": 3, "similarity": 2, "translation": 1}  # minimum pairs for each
+AUTO = "auto"
+CHOICES = (AUTO, *MODELS)    # what a user picks from
+AUTO_MIN_SPREAD = 0.4        # pairs in a strip thinner than this never get the affine
+AUTO_MIN_PAIRS = 8           # fewer cannot show the affine's two extra parameters
+AUTO_MARGIN = 0.05           # the affine must predict held-out halves this much better
 PARAM_NAMES = {"affine": ["a", "b", "c", "d", "e", "f"],
                "similarity": ["s_cos", "s_sin", "e", "f"],
                "translation": ["e", "f"]}
@@ -31,6 +38,7 @@ class Fit:
     std_errors: dict                 # parameter name → standard error
     condition: float                 # condition number of the conditioned design
     warnings: list = field(default_factory=list)
+    selection: dict = None           # how `auto` chose the model, else None
 
     def stats(self):
         return residual_stats(self.residuals)
@@ -75,8 +83,13 @@ def _to_affine(p, model):
 
 def fit_transform(src, dst, model="affine"):
     """Fit dst ≈ T(src); raises EstimationError when the pairs cannot determine the model."""
+    if model == AUTO:
+        chosen, selection = select_model(src, dst)
+        fit = fit_transform(src, dst, chosen)
+        fit.selection = selection
+        return fit
     if model not in MODELS:
-        raise EstimationError(f"unknown model {model!r}; use one of {', '.join(MODELS)}")
+        raise EstimationError(f"unknown model {model!r}; use one of {', '.join(CHOICES)}")
     src = np.asarray(src, dtype=float).reshape(-1, 2)
     dst = np.asarray(dst, dtype=float).reshape(-1, 2)
     n, need = len(src), MODELS[model]
@@ -86,10 +99,13 @@ def fit_transform(src, dst, model="affine"):
     o_s, o_d = src.mean(axis=0), dst.mean(axis=0)
     xs, xd = src - o_s, dst - o_d
     spread = _spread_ratio(xs)
-    if model != "translation" and spread < 1e-3:
-        raise EstimationError(f"the {n} point pairs are (nearly) collinear; a {model} transform "
+    if model == "affine" and spread < 1e-3:
+        raise EstimationError(f"the {n} point pairs are (nearly) collinear; an affine transform "
                               "needs points spread in two directions — add points off the line "
-                              "or fit a translation only")
+                              "or fit a similarity or a translation")
+    if model == "similarity" and not np.abs(xs).max() > 0:
+        raise EstimationError(f"the {n} point pairs all sit at one place; a similarity needs "
+                              "two distinct points — add points or fit a translation only")
     A = _design(xs, model)
     obs = np.concatenate([xd[:, 0], xd[:, 1]])
     p, *_ = np.linalg.lstsq(A, obs, rcond=None)
@@ -107,6 +123,49 @@ def fit_transform(src, dst, model="affine"):
     fit = Fit(transform, model, tuple(o_s), tuple(o_d), resid, sigma0, std, cond)
     fit.warnings = _warnings(n, need, spread, cond, dof)
     return fit
+
+
+def select_model(src, dst):
+    """('affine' or 'similarity', how it was chosen).
+
+    Matches along one road lie in a thin strip, and their small local biases (a marking
+    segmented a little wider in one sensor) tilt an affine's cross-road terms, its second
+    scale and shear, by far more than their standard errors admit; the error then grows with
+    the distance from the road. Measured on the synthetic scenes, the similarity is then the
+    better transform even where the strip's own cross-validation slightly favours the affine.
+    So the affine is taken only when the pairs cover an area (spread ratio at least
+    AUTO_MIN_SPREAD) and it predicts each half of them, split across either principal axis,
+    from the other half clearly better than the similarity does.
+    """
+    src = np.asarray(src, dtype=float).reshape(-1, 2)
+    dst = np.asarray(dst, dtype=float).reshape(-1, 2)
+    spread = _spread_ratio(src - src.mean(axis=0)) if len(src) else 0.0
+    info = {"spread_ratio": spread, "rule": f"affine when the spread ratio is at least "
+            f"{AUTO_MIN_SPREAD} and its held-out RMSE {AUTO_MARGIN:.0%} below the similarity's"}
+    if len(src) < AUTO_MIN_PAIRS or spread < AUTO_MIN_SPREAD:
+        return "similarity", {"chosen": "similarity", **info}
+    cv = {m: _halves_rmse(src, dst, m) for m in ("affine", "similarity")}
+    chosen = "affine" if cv["affine"] < (1 - AUTO_MARGIN) * cv["similarity"] else "similarity"
+    return chosen, {"chosen": chosen, "cv_rmse": cv, **info}
+
+
+def _halves_rmse(src, dst, model):
+    """2D RMSE of each half of the pairs (split at the median across either principal axis)
+    under a fit on the other half: a test of extrapolation, which is how a transform from
+    matches on the road is used off it. inf when a half cannot determine the model."""
+    centred = src - src.mean(axis=0)
+    _, _, axes = np.linalg.svd(centred, full_matrices=False)
+    along = centred @ axes.T
+    errors = []
+    for axis in (0, 1):
+        upper = along[:, axis] > np.median(along[:, axis])
+        for held in (upper, ~upper):
+            try:
+                t = fit_transform(src[~held], dst[~held], model).transform
+            except EstimationError:
+                return float("inf")
+            errors.append(np.column_stack(t.apply(src[held, 0], src[held, 1])) - dst[held])
+    return float(np.sqrt(np.mean(np.sum(np.concatenate(errors) ** 2, axis=1))))
 
 
 def _spread_ratio(centred):
@@ -159,7 +218,8 @@ def estimate_outputs(fit, matches, crs, crs_wkt, json_path, residuals_path=None,
         json_path, fit.transform, crs, model=fit.model,
         conditioning_origin={"src": list(fit.origin_src), "dst": list(fit.origin_dst)},
         residuals=stats, sigma0=fit.sigma0, std_errors=fit.std_errors,
-        condition_number=fit.condition, warnings=fit.warnings, **(extra or {}))
+        condition_number=fit.condition, warnings=fit.warnings,
+        **({"model_selection": fit.selection} if fit.selection else {}), **(extra or {}))
     pred = np.column_stack(fit.transform.apply(matches.src[:, 0], matches.src[:, 1]))
     if residuals_path:
         fields = [("match", int), ("dx", float), ("dy", float), ("residual", float),

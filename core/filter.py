@@ -14,7 +14,7 @@ import numpy as np
 
 from .classes import BY_ID, CLASSES
 from .errors import EstimationError
-from .estimate import MODELS, fit_transform
+from .estimate import AUTO, MODELS, fit_transform
 
 POOR_ANCHORS = tuple(c.id for c in CLASSES if not c.anchor)
 
@@ -30,7 +30,12 @@ class FilterResult:
 
 def filter_matches(m, *, semantic=True, drop_classes=(), max_offset=None, threshold=0.1,
                    model="affine", confidence=0.999, max_iters=10000, seed=0):
-    """Classify every match as kept or rejected with its reason."""
+    """Classify every match as kept or rejected with its reason.
+
+    model: of the RANSAC and the consensus fit; `auto` takes the affine here, the most
+    tolerant, so that no true match is lost before the model is chosen.
+    """
+    model = "affine" if model == AUTO else model
     n = len(m)
     reason = np.array([""] * n, dtype=object)
     if semantic:

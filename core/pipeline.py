@@ -17,6 +17,7 @@ from .errors import InputError
 from .estimate import estimate_outputs, fit_transform
 from .filter import POOR_ANCHORS, filter_matches, require_matches
 from .match.stage import match_features
+from .match.refine import refine_fit
 from .matches import write_matches
 from .progress import NO_PROGRESS
 from .raster_io import raster_grid
@@ -49,7 +50,8 @@ class RegisterParams:
     max_rotation: float = 30.0
     drop_poor: bool = False
     ransac_threshold: float = None     # default: 5 cells
-    model: str = "affine"
+    model: str = "auto"
+    refine: bool = True                # dense sub-pixel refinement on the semantic rasters
     control_points: list = None        # ControlPoint objects to assess on
     write_registered: bool = False
 
@@ -99,10 +101,17 @@ def register(ortho, pointclouds, folder, params=None, progress=NO_PROGRESS):
 
     kept = matches.subset(result.kept)
     fit = run.stage("estimate", 0.02, lambda p: fit_transform(kept.src, kept.dst, params.model))
+    refinement = {"applied": False, "note": "turned off"}
+    if params.refine:
+        fit, refinement = run.stage("refine", 0.03, lambda p: refine_fit(
+            fit, kept, paths["ortho_semantic"], paths["intensity_semantic"], params.model,
+            coverage=paths["intensity"], cell=cell, progress=p))
+        run.summaries["refine"] = refinement
     crs = _crs_name(crs_wkt)
     doc = estimate_outputs(fit, kept, crs, crs_wkt, paths["transform"], paths["residuals"],
                            paths["points"], {"inputs": {"ortho": os.fspath(ortho),
-                                                        "pointclouds": pointclouds}})
+                                                        "pointclouds": pointclouds},
+                                             "refinement": refinement})
     points = _assessment_points(params.control_points, kept)
     _, assess_summary, _ = run.stage("assess", 0.01, lambda p: run_assessment(
         points, fit.transform, params.model, crs_wkt, paths["assess_residuals"],

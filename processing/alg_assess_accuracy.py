@@ -5,13 +5,12 @@ from qgis.core import (QgsProcessing, QgsProcessingException, QgsProcessingOutpu
                        QgsProcessingParameterNumber, QgsProcessingParameterVectorDestination)
 
 from ..core.assess import gated_rmse, run_assessment
-from ..core.estimate import MODELS
+from ..core.estimate import CHOICES
 from ..core.transform import read_transform_json
 from .base import SemregAlgorithm
 from .qgis_io import control_points_from_source, crs_strings
 from .styles import load_styled, style_residuals
 
-MODEL_NAMES = list(MODELS)
 NUMBERS = [("CHECK_RMSE_X", "check", "rmse_x"), ("CHECK_RMSE_Y", "check", "rmse_y"),
            ("CHECK_RMSE_2D", "check", "rmse_2d"), ("CHECK_MEAN_2D", "check", "mean_2d"),
            ("CHECK_SHARE_5CM", "check", "share_under_5cm"),
@@ -41,9 +40,10 @@ class AssessAccuracyAlgorithm(SemregAlgorithm):
                                      optional=True),
           "Transform from semreg:estimatetransform. Leave empty to fit one on the control "
           "points (role 'control') and assess it on the check points.")
-        p(QgsProcessingParameterEnum("MODEL", self.tr("Model when fitting"), MODEL_NAMES,
+        p(QgsProcessingParameterEnum("MODEL", self.tr("Model when fitting"), CHOICES,
                                      defaultValue=0),
-          "Model fitted on the control points when no transform file is given.")
+          "Model fitted on the control points when no transform file is given (auto: see "
+          "semreg:estimatetransform; with few points it compares them by leave-one-out).")
         p(QgsProcessingParameterNumber("MAX_RMSE", self.tr("Fail above RMSE (m)"),
                                        QgsProcessingParameterNumber.Type.Double, optional=True,
                                        minValue=0.0),
@@ -71,7 +71,7 @@ class AssessAccuracyAlgorithm(SemregAlgorithm):
                    else self.parameterAsFileOutput(parameters, k, context)) or None
                for k in ("RESIDUALS", "REPORT", "REPORT_JSON", "REPORT_CSV")}
         _, summary, _ = run_assessment(
-            points, transform, MODEL_NAMES[self.parameterAsEnum(parameters, "MODEL", context)],
+            points, transform, CHOICES[self.parameterAsEnum(parameters, "MODEL", context)],
             wkt, out["RESIDUALS"], out["REPORT_JSON"], out["REPORT_CSV"], out["REPORT"],
             {"control_points": source.sourceName(), "transform_file": path or "(fitted)"})
         if out["RESIDUALS"]:

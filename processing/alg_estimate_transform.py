@@ -2,14 +2,14 @@
 from qgis.core import (QgsProcessing, QgsProcessingOutputNumber, QgsProcessingOutputString,
                        QgsProcessingParameterBoolean, QgsProcessingParameterEnum,
                        QgsProcessingParameterFeatureSource, QgsProcessingParameterFileDestination,
-                       QgsProcessingParameterVectorDestination)
+                       QgsProcessingParameterRasterLayer, QgsProcessingParameterVectorDestination)
 
-from ..core.estimate import MODELS, estimate_outputs, fit_transform
-from .base import SemregAlgorithm
-from .qgis_io import crs_strings, matches_from_source
+from ..core.estimate import CHOICES, estimate_outputs, fit_transform
+from ..core.match.refine import refine_fit
+from .base import SemregAlgorithm, progress_for
+from .qgis_io import crs_strings, matches_from_source, raster_file
 from .styles import load_styled, style_residuals
 
-MODEL_NAMES = list(MODELS)
 
 
 class EstimateTransformAlgorithm(SemregAlgorithm):
@@ -29,10 +29,28 @@ class EstimateTransformAlgorithm(SemregAlgorithm):
           "Matches, normally the kept ones from semreg:filtermatches.")
         p(QgsProcessingParameterBoolean("ONLY_KEPT", self.tr("Use only kept matches"), True),
           "Skip features whose status is 'rejected' (for a layer that holds both).")
-        p(QgsProcessingParameterEnum("MODEL", self.tr("Transform model"), MODEL_NAMES,
+        p(QgsProcessingParameterEnum("MODEL", self.tr("Transform model"), CHOICES,
                                      defaultValue=0),
-          "affine (6 parameters, the paper's), similarity (4: shift, rotation, one scale) or "
-          "translation (2).")
+          "auto (default): the affine only where the matches cover an area (spread ratio "
+          "0.4 or more) and predict each half of themselves from the other half at least "
+          "5 % better with it, else the similarity. Matches along a single road lie in a "
+          "thin strip: an affine fitted on them tilts its cross-road terms with the "
+          "markings' small segmentation biases and errs more the farther from the road it "
+          "is used. Or affine (6 parameters, the paper's), similarity (4: shift, rotation, "
+          "one scale) or translation (2).")
+        for name, label, what in (("REFERENCE_SEMANTIC", "Reference semantic raster", "ortho"),
+                                  ("TARGET_SEMANTIC", "Target semantic raster", "intensity")):
+            p(QgsProcessingParameterRasterLayer(name, self.tr(label), optional=True),
+              f"Class raster of the {what} from semreg:segmentmarkings. With both given, the "
+              "fit is refined to sub-pixel accuracy: keypoints sit on whole pixels, so the "
+              "matches lean towards the alignment they were found through; ECC aligns the two "
+              "semantic images window by window (8 m at 2 cm) through the fitted transform and "
+              "the transform is fitted again on the window centres (on the demo scene: "
+              "check-point RMSE 2.4 → 1.0 cm).")
+        p(QgsProcessingParameterRasterLayer("TARGET", self.tr("Target raster (intensity)"),
+                                            optional=True),
+          "The point cloud's intensity raster: with it, the refinement compares only the "
+          "cells the point cloud covers (a marking the drive half saw would pull a window).")
         p(QgsProcessingParameterFileDestination("TRANSFORM", self.tr("Transform JSON"),
                                                 "JSON files (*.json)"),
           "The transform file read by semreg:assessaccuracy and semreg:applytransform.")
@@ -45,7 +63,8 @@ class EstimateTransformAlgorithm(SemregAlgorithm):
         p(QgsProcessingParameterFileDestination("POINTS", self.tr("Georeferencer .points file"),
                                                 "QGIS GCP files (*.points)", optional=True),
           "The matches used, as a QGIS Georeferencer .points file.")
-        for name, label in (("RMSE_2D", "RMSE 2D (m)"), ("N_MATCHES", "Matches used")):
+        for name, label in (("RMSE_2D", "RMSE 2D (m)"), ("N_MATCHES", "Matches used"),
+                            ("REFINE_WINDOWS", "Windows of the refinement (0: not refined)")):
             self.addOutput(QgsProcessingOutputNumber(name, self.tr(label)))
         self.addOutput(QgsProcessingOutputString("WARNINGS", self.tr("Warnings")))
 
@@ -53,14 +72,26 @@ class EstimateTransformAlgorithm(SemregAlgorithm):
         source = self.parameterAsSource(parameters, "INPUT", context)
         matches = matches_from_source(
             source, only_kept=self.parameterAsBool(parameters, "ONLY_KEPT", context))
-        model = MODEL_NAMES[self.parameterAsEnum(parameters, "MODEL", context)]
+        model = CHOICES[self.parameterAsEnum(parameters, "MODEL", context)]
         fit = fit_transform(matches.src, matches.dst, model)
+        semantic = ("REFERENCE_SEMANTIC", "TARGET_SEMANTIC")
+        refinement = {"applied": False, "note": "no semantic rasters given"}
+        if all(self.parameterAsRasterLayer(parameters, n, context) for n in semantic):
+            coverage = raster_file(self, parameters, "TARGET", context) \
+                if self.parameterAsRasterLayer(parameters, "TARGET", context) else None
+            fit, refinement = refine_fit(
+                fit, matches, *(raster_file(self, parameters, n, context) for n in semantic),
+                model, coverage=coverage, progress=progress_for(feedback))
+            feedback.pushInfo(refinement.get("note") or
+                              f"refined on {refinement['aligned']} windows: the transform "
+                              f"moved by up to {refinement['change']:.4f} m")
         crs, wkt = crs_strings(source.sourceCrs())
         out = {"TRANSFORM": self.parameterAsFileOutput(parameters, "TRANSFORM", context),
                "RESIDUALS": self.parameterAsOutputLayer(parameters, "RESIDUALS", context) or None,
                "POINTS": self.parameterAsFileOutput(parameters, "POINTS", context) or None}
         doc = estimate_outputs(fit, matches, crs, wkt, out["TRANSFORM"], out["RESIDUALS"],
-                               out["POINTS"], {"matches_layer": source.sourceName()})
+                               out["POINTS"], {"matches_layer": source.sourceName(),
+                                                "refinement": refinement})
         for w in fit.warnings:
             feedback.reportError(w, fatalError=False)
         if out["RESIDUALS"]:
@@ -68,5 +99,6 @@ class EstimateTransformAlgorithm(SemregAlgorithm):
         feedback.pushInfo(f"{model} from {len(matches)} matches: RMSE "
                           f"{doc['residuals']['rmse_2d']:.4f} m")
         out.update({"RMSE_2D": doc["residuals"]["rmse_2d"], "N_MATCHES": len(matches),
+                    "REFINE_WINDOWS": refinement["aligned"] if refinement["applied"] else 0,
                     "WARNINGS": "; ".join(fit.warnings)})
         return out

@@ -6,14 +6,13 @@ from qgis.core import (QgsProcessing, QgsProcessingOutputNumber, QgsProcessingOu
                        QgsProcessingParameterFeatureSource, QgsProcessingParameterNumber,
                        QgsProcessingParameterVectorDestination)
 
-from ..core.estimate import MODELS
+from ..core.estimate import CHOICES
 from ..core.filter import POOR_ANCHORS, filter_matches
 from ..core.matches import write_matches
 from .base import SemregAlgorithm
 from .qgis_io import crs_strings, matches_from_source
 from .styles import load_styled, style_matches
 
-MODEL_NAMES = list(MODELS)
 REASONS = ("semantic", "poor_class", "prior", "ransac")
 
 
@@ -47,9 +46,11 @@ class FilterMatchesAlgorithm(SemregAlgorithm):
                                        minValue=0.001),
           "Largest distance to the consensus transform for a match to be kept, in map units. "
           "About five cells: 0.1 m at 2 cm, 1 m at 0.2 m.")
-        p(QgsProcessingParameterEnum("MODEL", self.tr("Transform model"), MODEL_NAMES,
+        p(QgsProcessingParameterEnum("MODEL", self.tr("Transform model"), CHOICES,
                                      defaultValue=0),
-          "Model RANSAC fits: affine (6 parameters), similarity (4) or translation (2).")
+          "Model RANSAC fits: auto (default) and affine fit the affine (6 parameters), the "
+          "most tolerant, so no true match is lost before semreg:estimatetransform chooses "
+          "the model; similarity (4) or translation (2).")
         for name, label in (("KEPT", "Kept matches"), ("REJECTED", "Rejected matches")):
             dest = QgsProcessingParameterVectorDestination(
                 name, self.tr(label), QgsProcessing.SourceType.TypeVectorLine)
@@ -71,7 +72,7 @@ class FilterMatchesAlgorithm(SemregAlgorithm):
             drop_classes=POOR_ANCHORS if self.parameterAsBool(parameters, "DROP_POOR", context)
             else (), max_offset=max_offset or None,
             threshold=self.parameterAsDouble(parameters, "THRESHOLD", context),
-            model=MODEL_NAMES[self.parameterAsEnum(parameters, "MODEL", context)])
+            model=CHOICES[self.parameterAsEnum(parameters, "MODEL", context)])
         matches.status = ["kept" if k else "rejected" for k in result.kept]
         matches.reason = result.reason
         matches.residual = result.residual

@@ -7,7 +7,7 @@ from qgis.core import (QgsProcessing, QgsProcessingOutputFile, QgsProcessingOutp
                        QgsProcessingParameterMultipleLayers, QgsProcessingParameterNumber,
                        QgsProcessingParameterRasterLayer)
 
-from ..core.estimate import MODELS
+from ..core.estimate import CHOICES
 from ..core.match.methods import METHODS
 from ..core.pipeline import RegisterParams, register
 from .alg_rasterize import GROUND
@@ -18,7 +18,6 @@ from .styles import load_styled, style_markings, style_matches, style_residuals
 Number = QgsProcessingParameterNumber.Type
 SEGMENTATION = ["classical", "onnx"]
 MATCH_ON = ["semantic", "original"]
-MODEL_NAMES = list(MODELS)
 # output name → (key in core.pipeline.FILES, output class, label, style when loaded)
 PRODUCTS = {
     "TRANSFORM": ("transform", QgsProcessingOutputFile, "Transform JSON", None),
@@ -95,9 +94,11 @@ class RegisterAlgorithm(SemregAlgorithm):
         p(QgsProcessingParameterBoolean("DROP_POOR", self.tr("Drop poor-anchor classes"),
                                         d.drop_poor),
           "Drop matches on long lines (edge, restriction, no-parking lines).")
-        p(QgsProcessingParameterEnum("MODEL", self.tr("Transform model"), MODEL_NAMES,
+        p(QgsProcessingParameterEnum("MODEL", self.tr("Transform model"), CHOICES,
                                      defaultValue=0),
-          "affine (6 parameters), similarity (4) or translation (2).")
+          "auto (default; see semreg:estimatetransform): the affine when the matches "
+          "determine its shear and second scale, else the similarity. Or affine (6 "
+          "parameters), similarity (4) or translation (2).")
         p(QgsProcessingParameterFeatureSource("CONTROL_POINTS", self.tr("Control points"),
                                               [QgsProcessing.SourceType.TypeVectorPoint],
                                               optional=True),
@@ -125,7 +126,7 @@ class RegisterAlgorithm(SemregAlgorithm):
             max_offset=self.parameterAsDouble(parameters, "MAX_OFFSET", context),
             max_rotation=self.parameterAsDouble(parameters, "MAX_ROTATION", context),
             drop_poor=self.parameterAsBool(parameters, "DROP_POOR", context),
-            model=enum("MODEL", MODEL_NAMES),
+            model=enum("MODEL", CHOICES),
             control_points=control_points_from_source(cps) if cps is not None else None,
             write_registered=self.parameterAsBool(parameters, "WRITE_REGISTERED", context))
         folder = self.parameterAsString(parameters, "OUTPUT_FOLDER", context)

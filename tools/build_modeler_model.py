@@ -60,15 +60,15 @@ def build():
           {"SENSOR": SENSORS.index("ortho")}, {"POLYGONS": "Ortho markings"})
     child(m, "segment_intensity", "semreg:segmentmarkings", {"INPUT": intensity},
           {"SENSOR": SENSORS.index("intensity")}, {"POLYGONS": "Intensity markings"})
-    child(m, "match", "semreg:matchfeatures",
-          {"REFERENCE": ortho, "TARGET": intensity,
-           "REFERENCE_SEMANTIC": Source.fromChildOutput("segment_ortho", "OUTPUT"),
-           "TARGET_SEMANTIC": Source.fromChildOutput("segment_intensity", "OUTPUT")})
+    semantic = {"REFERENCE_SEMANTIC": Source.fromChildOutput("segment_ortho", "OUTPUT"),
+                "TARGET_SEMANTIC": Source.fromChildOutput("segment_intensity", "OUTPUT")}
+    child(m, "match", "semreg:matchfeatures", {"REFERENCE": ortho, "TARGET": intensity,
+                                               **semantic})
     child(m, "filter", "semreg:filtermatches",
           {"INPUT": Source.fromChildOutput("match", "OUTPUT")},
           outputs={"KEPT": "Kept matches", "REJECTED": "Rejected matches"})
     child(m, "estimate", "semreg:estimatetransform",
-          {"INPUT": Source.fromChildOutput("filter", "KEPT")},
+          {"INPUT": Source.fromChildOutput("filter", "KEPT"), "TARGET": intensity, **semantic},
           outputs={"TRANSFORM": "Transform JSON", "RESIDUALS": "Residual vectors",
                    "POINTS": "Georeferencer points"})
     os.makedirs(os.path.dirname(OUT), exist_ok=True)

@@ -26,7 +26,7 @@ from ..core.assess import assess
 from ..core.controlpoints import (FIELDS, ROLES, ControlPoint, read_points_file, write_gpkg,
                                   write_points_file)
 from ..core.errors import EstimationError, SemregError
-from ..core.estimate import MODELS, fit_transform
+from ..core.estimate import CHOICES, fit_transform
 from ..core.transform import read_transform_json
 from ..processing.styles import style_control_points
 from .map_tool import ControlPointMapTool
@@ -67,11 +67,13 @@ def compute_residuals(points, transform=None, model="affine"):
     if transform is None:
         control = [p for p in points if p.enabled and p.role == "control"]
         try:
-            transform = fit_transform([[p.src_x, p.src_y] for p in control],
-                                      [[p.dst_x, p.dst_y] for p in control], model).transform
+            fit = fit_transform([[p.src_x, p.src_y] for p in control],
+                                [[p.dst_x, p.dst_y] for p in control], model)
         except EstimationError as exc:
             return {}, None, str(exc)
-        note = f"{model} fitted on {len(control)} enabled control points"
+        transform = fit.transform
+        chosen = fit.model if fit.model == model else f"{model}: {fit.model}"
+        note = f"{chosen} fitted on {len(control)} enabled control points"
     else:
         note = "the run's transform"
     if not points:
@@ -120,7 +122,7 @@ class ControlPointModel(QAbstractTableModel):
         self.layer = None
         self._rows = []  # [(feature id, ControlPoint)]
         self.residuals, self.accuracy, self.note = {}, None, ""
-        self.transform, self.fit_model = None, "affine"
+        self.transform, self.fit_model = None, CHOICES[0]
         self.set_layer(layer)
 
     # ---- layer and transform -------------------------------------------------------------
@@ -460,7 +462,7 @@ class ControlPointEditor(QgsDockWidget):
         self.transform_file.fileChanged.connect(self.use_transform_file)
         form.addRow("Residuals vs", self.transform_file)
         self.fit_model = QComboBox()
-        self.fit_model.addItems(list(MODELS))
+        self.fit_model.addItems(list(CHOICES))
         self.fit_model.currentTextChanged.connect(self.model.set_fit_model)
         form.addRow("Fit model", self.fit_model)
         self.match_combo = QgsMapLayerComboBox()

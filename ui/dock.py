@@ -16,7 +16,7 @@ from qgis.PyQt.QtWidgets import (QCheckBox, QComboBox, QFormLayout, QGridLayout,
                                  QHBoxLayout, QLabel, QProgressBar, QPushButton, QScrollArea,
                                  QVBoxLayout, QWidget)
 
-from ..core.estimate import MODELS
+from ..core.estimate import CHOICES
 from ..processing.alg_rasterize import GROUND
 from . import stages
 from .layers import add_to_group, layer_path, remove_layers_of, run_group
@@ -134,7 +134,7 @@ class RegistrationDock(QgsDockWidget):
         self.max_rotation.setSuffix(" °")
         form.addRow("Largest rotation", self.max_rotation)
         self.transform_model = QComboBox()
-        self.transform_model.addItems(list(MODELS))
+        self.transform_model.addItems(list(CHOICES))
         form.addRow("Transform model", self.transform_model)
         self.ground = QComboBox()
         self.ground.addItems(GROUND)

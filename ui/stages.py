@@ -162,6 +162,8 @@ def _filter(p, f):
 def _estimate(p, f):
     alg = ALGORITHMS["estimate"]
     params = {"INPUT": f["kept"], "MODEL": enum_index(alg, "MODEL", p["model"]),
+              "REFERENCE_SEMANTIC": f["ortho_semantic"],
+              "TARGET_SEMANTIC": f["intensity_semantic"], "TARGET": f["intensity"],
               "TRANSFORM": f["transform"], "RESIDUALS": f["residuals"], "POINTS": f["points"]}
     return [Step(alg, params, "Estimate transform",
                  layer_specs(p["output_folder"], ["residuals"]))]

@@ -11,12 +11,15 @@ rules.py); (5) each kept part's edge is moved to its half-contrast level.
 
 How well it separates the 13 classes, measured by bench/bench_segment.py (IoU on three
 synthetic 80 m scenes at 2 cm, on the ground each sensor sees; ortho / MLS intensity):
-  pedestrian crossing 0.95 / 0.86, bicycle crossing 0.96 / 0.85, stop line 0.94 / 0.90,
-  straight arrow 0.80 / 0.58 (2.5 m² seen), straight+left 0.67 / 0.92, straight+right
-  0.87 / 0.83, left+right 0.98 / (not seen), dashed lane 0.61 / 0.82, waiting zone
-  0.87 / 0.55, directional restriction (double) line 0.96 / 0.74, speed-limit text
-  0.65 / 0.42, edge line 0.54 / 0.21, no-parking line 0.09 / 0.
-Background false positives: 4.6 % (ortho) and 6.2 % (intensity) of the marking area.
+  pedestrian crossing 0.95 / 0.85, bicycle crossing 0.96 / 0.82, stop line 0.95 / 0.88,
+  straight arrow 0.77 / 0.59 (2.3 m² seen), straight+left 0.60 / 0.93, straight+right
+  0.86 / 0.83, left+right 0.98 / (not seen), dashed lane 0.58 / 0.78, waiting zone
+  0.87 / 0.58, directional restriction (double) line 0.96 / 0.80, speed-limit text
+  0.45 / 0.23, edge line 0.52 / 0.24, no-parking line 0.09 / 0.
+Background false positives: 6.2 % (ortho, mostly shadow edges) and 2.9 % (intensity, kerbs)
+of the marking area, besides outlines drawn a pixel or two fat (0.2 % / 7.3 %).
+The zebra crossing of the 0.2 m IGN ortho is found; on the IGN LiDAR HD intensity at 0.2 m
+(a stripe two or three cells wide, its contrast near the noise) nothing is found yet.
 Arrows lose their class when a car or a crown's shadow hides the head. Edge lines are long
 and mostly hidden by crowns and cars (the truth counts what is seen of them, the pieces
 between are short). No-parking lines are told by their red paint only: an intensity raster

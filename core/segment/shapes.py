@@ -25,6 +25,7 @@ HEAD_RATIO = 1.6     # a head is at least this many times as wide as the shaft
 HEAD_MARGIN = 0.3    # m, and this much wider
 SHAFT_MAX = 0.5      # m: an arrow's tail is a single shaft, no wider than this
 CENTRAL_TIP = 0.4    # m: the tip of a straight head lies this close to the shaft
+SHAFT_TILT = math.radians(30)   # a turn branch tilts the rectangle this far off the shaft
 
 
 def kind(part, cell):
@@ -138,7 +139,7 @@ def _shaft(pts, centre, axis, u):
         fitted = np.array([float(vx[0]), float(vy[0])])
         if fitted @ axis < 0:
             fitted = -fitted
-        if fitted @ axis > math.cos(math.radians(20)):
+        if fitted @ axis > math.cos(SHAFT_TILT):
             axis = fitted
     _, v = _frame(tail, centre, axis)
     lo, mid, hi = np.percentile(v, [2, 50, 98])

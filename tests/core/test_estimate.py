@@ -64,3 +64,52 @@ def test_leave_one_out_flags_the_blunder():
     dst[5] += [0.5, 0.0]
     loo = np.hypot(*leave_one_out(src, dst).T)
     assert int(np.argmax(loo)) == 5 and loo[5] > 0.4
+
+
+def _pairs_with_local_bias(truth, width, bias_cm, seed=3):
+    """1000 pairs on an 80 m × `width` area, 2 cm noise plus a constant bias per 8 m stretch
+    of each half of it (markings segmented a little differently in the two sensors)."""
+    rng = np.random.default_rng(seed)
+    src = np.column_stack([rng.uniform(0, 80, 1000), rng.uniform(-width / 2, width / 2, 1000)])
+    src += (250000, 2650000)
+    dst = np.column_stack(truth.apply(src[:, 0], src[:, 1]))
+    stretch = ((src[:, 0] - 250000) // 8).astype(int) * 2 + (src[:, 1] > 2650000)
+    bias = rng.normal(0, bias_cm / 100, (stretch.max() + 1, 2))
+    return src, dst + bias[stretch] + rng.normal(0, 0.02, dst.shape)
+
+
+def _error_off_the_strip(fitted, truth, offset=25.0):
+    x, y = np.meshgrid(np.linspace(250000, 250080, 9), 2650000 + np.array([-offset, offset]))
+    return np.hypot(*(np.array(fitted.apply(x, y)) - np.array(truth.apply(x, y)))).max()
+
+
+def test_auto_keeps_a_similarity_on_a_road_strip():
+    truth = Affine.similarity(1.002, 1.2, 0.4, -0.6, about=(250040, 2650000))
+    src, dst = _pairs_with_local_bias(truth, width=16, bias_cm=1.0)
+    auto, affine = fit_transform(src, dst, "auto"), fit_transform(src, dst, "affine")
+    assert auto.model == "similarity" and auto.selection["spread_ratio"] < 0.4
+    assert _error_off_the_strip(auto.transform, truth) < _error_off_the_strip(
+        affine.transform, truth)
+
+
+def test_auto_takes_the_affine_when_an_area_shows_real_shear():
+    truth = Affine(1.003, 0.004, -0.001, 0.997, 12.0, -7.0)
+    src, dst = _pairs_with_local_bias(truth, width=60, bias_cm=0.3)
+    auto = fit_transform(src, dst, "auto")
+    assert auto.model == "affine"
+    cv = auto.selection["cv_rmse"]
+    assert cv["affine"] < 0.95 * cv["similarity"]
+    assert _error_off_the_strip(auto.transform, truth) < 0.03
+
+
+def test_auto_keeps_the_similarity_over_an_area_without_shear():
+    truth = Affine.similarity(0.998, -3.0, 0.2, 0.9, about=(250040, 2650000))
+    src, dst = _pairs_with_local_bias(truth, width=60, bias_cm=0.3)
+    auto = fit_transform(src, dst, "auto")
+    assert auto.model == "similarity" and "cv_rmse" in auto.selection
+
+
+def test_auto_on_too_few_pairs_is_a_similarity():
+    src, dst = _pairs(n=6, noise=0.005, seed=4)
+    auto = fit_transform(src, dst, "auto")
+    assert auto.model == "similarity" and "cv_rmse" not in auto.selection

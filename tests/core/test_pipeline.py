@@ -28,11 +28,13 @@ def test_every_product_is_written(run):
         assert Path(paths[key]).stat().st_size > 0, key
     assert Path(paths["registered"][0]).name == "pointcloud_registered.laz"
     assert set(manifest["timings_s"]) == {"rasterize", "segment_ortho", "segment_intensity",
-                                          "match", "filter", "estimate", "assess", "apply"}
+                                          "match", "filter", "estimate", "refine", "assess",
+                                          "apply"}
     assert manifest["versions"]["semantic_registration"] == "0.1.0"
     assert manifest["stages"]["filter"]["kept"] >= 6
     doc = json.loads(Path(paths["transform"]).read_text())
     assert doc["crs"] == "EPSG:3826" and doc["direction"] == "pointcloud_to_reference"
+    assert doc["refinement"]["applied"] and doc["refinement"]["aligned"] >= 6
 
 
 def test_semantic_rasters_share_the_ortho_grid(run, test_scene):

@@ -6,6 +6,9 @@ on cells with data in the intensity raster (whose truth is moved into point-clou
 coordinates by the scene's misalignment)."""
 import json
 
+import cv2
+import numpy as np
+
 import pytest
 import shapely
 from shapely import affinity
@@ -59,7 +62,11 @@ def _evaluate(scene, sensor, tmp_path, **kw):
         c = class_id(name)
         t, q = (truth == c) & seen, (pred == c) & seen
         iou[name] = (t & q).sum() / max((t | q).sum(), 1)
-    fp = ((pred > 0) & (truth == 0) & valid).sum() / ((truth > 0) & seen).sum()
+    # marks within 6 cm of a true one are its outline drawn fat (the IoU counts them): a false
+    # positive lies farther out, on asphalt, kerbs or shadows
+    reach = 2 * int(np.ceil(0.06 / grid.dx)) + 1
+    near = cv2.dilate((truth > 0).astype(np.uint8), np.ones((reach, reach), np.uint8)) > 0
+    fp = ((pred > 0) & ~near & valid).sum() / ((truth > 0) & seen).sum()
     return iou, fp, pred
 
 

@@ -54,8 +54,8 @@ def test_sunlit_paint_is_bright_and_keeps_its_colour(layout, ortho):
     rgb = rgb.astype(float)
     hidden = unary_union([shadow_area(layout, 2), covered_area(layout, 2)]).buffer(0.2)
     visible = ~_mask(grid, [hidden])
-    # one pixel in from the paint's edge, where the optical blur mixes in asphalt
-    paint = {c: _mask(grid, [m.geometry.buffer(-CELL) for m in layout.markings if m.color == c])
+    # half a pixel in from the paint's edge, where the optical blur mixes in asphalt
+    paint = {c: _mask(grid, [m.geometry.buffer(-CELL / 2) for m in layout.markings if m.color == c])
              & visible for c in ("white", "yellow")}
     asphalt = (_mask(grid, [layout.carriageway])
                & ~_mask(grid, [m.geometry.buffer(0.3) for m in layout.markings]) & visible)
@@ -73,7 +73,7 @@ def test_red_kerb_line_stays_red_in_the_buildings_shadow(tmp_path):
     rgb = gdal.Open(str(tmp_path / "red.tif")).ReadAsArray().astype(float)
     red = (_mask(grid, [m.geometry.buffer(-0.03) for m in layout.markings if m.color == "red"])
            & ~_mask(grid, [covered_area(layout, 4).buffer(0.2)]))
-    assert red.sum() > 300
+    assert red.sum() > 150   # one row of pixel centres along the 12 cm line
     r, g, b = (rgb[k][red].mean() for k in range(3))
     assert r > 1.4 * g and r > 1.4 * b
 

@@ -91,5 +91,6 @@ def test_estimate_refuses_collinear_matches(semreg_provider, tmp_path):
     write_matches(path, Matches(src, src + 0.5, np.ones(20), np.ones(20, int),
                                 np.ones(20, int), ["t"] * 20), crs_wkt("EPSG:3826"))
     with pytest.raises(QgsProcessingException, match="collinear"):
-        _run("estimatetransform", {"INPUT": str(path), "TRANSFORM": str(tmp_path / "t.json")})
+        _run("estimatetransform", {"INPUT": str(path), "MODEL": 1,  # affine
+                                   "TRANSFORM": str(tmp_path / "t.json")})
     assert not (tmp_path / "t.json").exists()

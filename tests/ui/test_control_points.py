@@ -7,7 +7,7 @@ from qgis.gui import QgsMapMouseEvent
 
 from semantic_registration.core.controlpoints import (read_gpkg, read_points_file,
                                                       write_points_file)
-from semantic_registration.core.estimate import fit_transform
+from semantic_registration.core.estimate import AUTO, fit_transform
 from semantic_registration.core.matches import Matches, write_matches
 from semantic_registration.core.raster_io import crs_wkt
 from semantic_registration.core.transform import read_transform_json
@@ -16,7 +16,7 @@ from semantic_registration.core.transform import read_transform_json
 def _fit(points):
     ctrl = [p for p in points if p.enabled and p.role == "control"]
     return fit_transform([[p.src_x, p.src_y] for p in ctrl],
-                         [[p.dst_x, p.dst_y] for p in ctrl]).transform
+                         [[p.dst_x, p.dst_y] for p in ctrl], AUTO).transform  # the default
 
 
 def _expected(points, gcp_id, transform=None):
@@ -170,11 +170,14 @@ def test_residuals_against_the_run_transform(editor, test_scene):
 def test_too_few_points_say_why(editor, tmp_path):
     editor.new_layer(str(tmp_path / "two.gpkg"))
     tool = editor.tool
-    for x in (0.0, 5.0):
-        tool.add_source_point(QgsPointXY(250010.0 + x, 2650010.0))
-        tool.add_destination_point(QgsPointXY(250010.3 + x, 2650010.1))
+    tool.add_source_point(QgsPointXY(250010.0, 2650010.0))
+    tool.add_destination_point(QgsPointXY(250010.3, 2650010.1))
     assert editor.model.residual("GCP01") is None
-    assert "at least 3" in editor.summary_label.text()
+    assert "at least 2" in editor.summary_label.text()
+    tool.add_source_point(QgsPointXY(250015.0, 2650010.0))
+    tool.add_destination_point(QgsPointXY(250015.3, 2650010.1))
+    assert editor.model.residual("GCP01") == pytest.approx((0.0, 0.0), abs=1e-6)
+    assert "auto: similarity fitted on 2" in editor.summary_label.text()
 
 
 def test_promote_selected_matches(editor, tmp_path, cp_layer):

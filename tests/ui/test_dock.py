@@ -8,6 +8,7 @@ from qgis.core import Qgis
 from semantic_registration.core.assess import assess
 from semantic_registration.core.controlpoints import read_gpkg
 from semantic_registration.core.estimate import fit_transform
+from semantic_registration.core.match.refine import refine_fit
 from semantic_registration.core.matches import read_matches
 from semantic_registration.core.raster_io import raster_grid
 from semantic_registration.core.transform import read_transform_json
@@ -111,12 +112,15 @@ def _require(key):
 
 def _check_chain(folder, test_scene, cp_layer):
     """The folder's files chain as the stages promise: the transform is the fit on the kept
-    matches, the accuracy is that transform on the control points, and it corrects the
-    scene's misalignment where the matches are (its precision is the engine tests' job)."""
+    matches refined on the semantic rasters, the accuracy is that transform on the control
+    points, and it corrects the scene's misalignment (its precision is the engine tests' job)."""
     f = stages.files(folder)
-    found = read_transform_json(f["transform"])[0]
+    found, _, doc = read_transform_json(f["transform"])
     kept, _ = read_matches(f["kept"])
-    refit = fit_transform(kept.src, kept.dst, "affine").transform
+    assert doc["refinement"]["applied"]
+    refit = refine_fit(fit_transform(kept.src, kept.dst, doc["model"]), kept,
+                       f["ortho_semantic"], f["intensity_semantic"], doc["model"],
+                       coverage=f["intensity"])[0].transform
     probe = np.array(raster_grid(test_scene["ortho"]).bounds).reshape(2, 2).mean(axis=0)
     assert np.allclose(found.apply(*probe), refit.apply(*probe), rtol=0, atol=1e-6)
     truth = read_transform_json(test_scene["truth"])[0]

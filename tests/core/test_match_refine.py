@@ -1,0 +1,72 @@
+"""Dense refinement: ECC on the semantic images pulls a slightly wrong transform onto the
+truth, and declines when it has too little to go on."""
+import numpy as np
+import pytest
+
+from semantic_registration.core.estimate import fit_transform
+from semantic_registration.core.match.refine import MIN_WINDOWS, refine_fit, window_shifts
+from semantic_registration.core.matches import Matches
+from semantic_registration.core.raster_io import raster_grid
+from semantic_registration.core.synthetic.scene import SceneParams
+from semantic_registration.core.transform import Affine
+from semantic_registration.tests.core.match_scenes import make_pair
+
+
+@pytest.fixture(scope="module")
+def pair(tmp_path_factory):
+    return make_pair(str(tmp_path_factory.mktemp("refine")), SceneParams.test(seed=3))
+
+
+def _probe(p):
+    x0, y0, x1, y1 = raster_grid(p["ortho"]).bounds
+    return np.meshgrid(np.linspace(x0, x1, 7), np.linspace(y0, y1, 7))
+
+
+def _error(t, truth, probe):
+    return np.hypot(*(np.array(t.apply(*probe)) - np.array(truth.apply(*probe)))).max()
+
+
+def _matches_of(t, p, n=50, seed=0):
+    """Matches that follow the transform `t` exactly (as keypoints leaning on it do)."""
+    rng = np.random.default_rng(seed)
+    x0, y0, x1, y1 = raster_grid(p["intensity"]).bounds
+    src = np.column_stack([rng.uniform(x0, x1, n), rng.uniform(y0, y1, n)])
+    dst = np.column_stack(t.apply(src[:, 0], src[:, 1]))
+    ones = np.ones(n, int)
+    return Matches(src, dst, np.ones(n), ones, ones, ["test"] * n)
+
+
+def test_a_slightly_wrong_fit_is_pulled_onto_the_truth(pair):
+    truth, probe = pair["truth_affine"], _probe(pair)
+    centre = [float(np.mean(v)) for v in probe]
+    wrong = Affine.similarity(1.001, 0.05, 0.03, -0.02, about=centre).compose(truth)
+    matches = _matches_of(wrong, pair)
+    fit = fit_transform(matches.src, matches.dst, "similarity")
+    refined, summary = refine_fit(fit, matches, pair["ortho_semantic"],
+                                  pair["intensity_semantic"], "similarity")
+    assert summary["applied"] and summary["aligned"] >= MIN_WINDOWS
+    before, after = _error(fit.transform, truth, probe), _error(refined.transform, truth, probe)
+    assert before > 0.04 and after < 0.5 * before
+    # residuals still describe the matches, under the refined transform
+    expected = np.column_stack(refined.transform.apply(*matches.src.T)) - matches.dst
+    assert refined.residuals == pytest.approx(expected)
+
+
+def test_correspondences_sit_on_the_truth(pair):
+    truth = pair["truth_affine"]
+    src, dst, summary = window_shifts(pair["ortho_semantic"], pair["intensity_semantic"], truth)
+    assert summary["aligned"] == len(src) >= MIN_WINDOWS
+    error = np.hypot(*(np.column_stack(truth.apply(*src.T)) - dst).T)
+    # sub-pixel; markings cut off where the drive's coverage ends pull a window by up to
+    # about half a cell
+    assert np.median(error) < 0.6 * summary["cell_size"]
+
+
+def test_too_little_to_align_keeps_the_fit(pair, tmp_path):
+    far = Affine(e=5.0)   # 5 m off: no window's shift is believable
+    truth = pair["truth_affine"]
+    matches = _matches_of(far.compose(truth), pair)
+    fit = fit_transform(matches.src, matches.dst, "similarity")
+    refined, summary = refine_fit(fit, matches, pair["ortho_semantic"],
+                                  pair["intensity_semantic"], "similarity")
+    assert refined is fit and not summary["applied"] and "kept" in summary["note"]
