@@ -35,6 +35,9 @@ def atomic_path(final_path):
     try:
         yield tmp
         os.replace(tmp, final_path)
+        # GDAL keeps what the format cannot hold (a band's category names) in a sidecar
+        if os.path.exists(tmp + ".aux.xml"):
+            os.replace(tmp + ".aux.xml", final_path + ".aux.xml")
     finally:
         _remove(tmp)
         for side in (tmp + ".aux.xml", tmp + "-journal", tmp + "-wal", tmp + "-shm"):

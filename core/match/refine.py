@@ -49,6 +49,9 @@ def refine_fit(fit, matches, reference_semantic, target_semantic, model, *, cove
         summary["applied"] = False
         summary["note"] = (f"{len(src)} windows aligned (at least {MIN_WINDOWS} needed): the "
                            "transform of the matches is kept")
+        if summary["with_markings"] >= MIN_WINDOWS:
+            # markings on both sides, yet they do not meet under the fit: it is likely wrong
+            return replace(fit, warnings=[*fit.warnings, _disagreement(summary)]), summary
         return fit, summary
     try:
         dense = fit_transform(src, dst, model)
@@ -78,22 +81,23 @@ def window_shifts(reference_semantic, target_semantic, transform, *, coverage=No
         return np.zeros((0, 2)), np.zeros((0, 2)), {"windows": 0, "aligned": 0}
     windows = plan_windows(grid, max(round(window / cell), MIN_WINDOW_CELLS), 0)
     to_target = transform.inverse()
-    src, dst = [], []
+    src, dst, marked = [], [], 0
     for k, w in enumerate(windows):
         progress.check()
         pair = _align_window(sides, data, w.grid, to_target, cell)
-        if pair is not None:
+        marked += pair is not None
+        if pair:
             src.append(pair[0])
             dst.append(pair[1])
         progress.set((k + 1) / len(windows))
-    summary = {"windows": len(windows), "aligned": len(src), "window_m": window,
-               "cell_size": cell}
+    summary = {"windows": len(windows), "with_markings": marked, "aligned": len(src),
+               "window_m": window, "cell_size": cell}
     return np.reshape(src, (-1, 2)), np.reshape(dst, (-1, 2)), summary
 
 
 def _align_window(sides, data, grid, to_target, cell):
-    """(target point, reference point) at the window's centre, or None when the window has
-    too few markings or the alignment is not believable."""
+    """(target point, reference point) at the window's centre; None when the window has too
+    few markings; () when the alignment is not believable."""
     ref_view, tgt_view = View(grid), View(grid, to_target)
     a = sides[0].render(ref_view)[0].astype(np.float32)
     b = sides[1].render(tgt_view)[0].astype(np.float32)
@@ -105,15 +109,23 @@ def _align_window(sides, data, grid, to_target, cell):
         rho, warp = cv2.findTransformECC(a, b, warp, cv2.MOTION_TRANSLATION, ECC_CRITERIA,
                                          mask, 5)
     except cv2.error:        # no convergence: nothing to learn from this window
-        return None
+        return ()
     dx, dy = float(warp[0, 2]), float(warp[1, 2])
     if rho < MIN_CORRELATION or np.hypot(dx, dy) > MAX_SHIFT:
-        return None
+        return ()
     # ECC: b(p + shift) ≈ a(p), so the target shows at p + shift what the reference shows at p
     cx, cy = (grid.width - 1) / 2, (grid.height - 1) / 2
     src = np.ravel(tgt_view.to_map(cx + dx, cy + dy))
     dst = np.ravel(ref_view.to_map(cx, cy))
     return src, dst
+
+
+def _disagreement(summary):
+    return (f"the semantic rasters do not meet under the fitted transform: of "
+            f"{summary['with_markings']} windows with markings on both sides only "
+            f"{summary['aligned']} align within {MAX_SHIFT:g} cells. The matches may have "
+            "locked onto a repeated pattern or a wrong rotation: check the kept matches, or "
+            "add control points")
 
 
 def _covered(data, view, cell):

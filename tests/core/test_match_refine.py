@@ -62,11 +62,22 @@ def test_correspondences_sit_on_the_truth(pair):
     assert np.median(error) < 0.6 * summary["cell_size"]
 
 
-def test_too_little_to_align_keeps_the_fit(pair, tmp_path):
+def test_a_wrong_fit_is_kept_but_flagged(pair):
     far = Affine(e=5.0)   # 5 m off: no window's shift is believable
     truth = pair["truth_affine"]
     matches = _matches_of(far.compose(truth), pair)
     fit = fit_transform(matches.src, matches.dst, "similarity")
     refined, summary = refine_fit(fit, matches, pair["ortho_semantic"],
                                   pair["intensity_semantic"], "similarity")
-    assert refined is fit and not summary["applied"] and "kept" in summary["note"]
+    assert refined.transform == fit.transform and not summary["applied"]
+    assert "kept" in summary["note"] and summary["with_markings"] >= MIN_WINDOWS
+    assert any("do not meet under the fitted transform" in w for w in refined.warnings)
+
+
+def test_too_few_marked_windows_keep_the_fit_quietly(pair):
+    truth = pair["truth_affine"]
+    matches = _matches_of(truth, pair)
+    fit = fit_transform(matches.src, matches.dst, "similarity")
+    refined, summary = refine_fit(fit, matches, pair["ortho_semantic"],
+                                  pair["intensity_semantic"], "similarity", window=60.0)
+    assert refined is fit and not summary["applied"] and summary["with_markings"] < MIN_WINDOWS

@@ -46,6 +46,7 @@ def test_outputs_follow_the_contract(crossing, tmp_path):
     assert table.GetColorEntry(0)[:3] == (0, 0, 0)
     for c in CLASSES:
         assert table.GetColorEntry(c.id) == (*c.color, 255)
+    assert band.GetCategoryNames()[1:] == [c.label for c in CLASSES]   # from the sidecar
     sem = band.ReadAsArray()
     stripes = sem[60:120, 100:220]
     assert (stripes == class_id("pedestrian_crossing")).sum() == 6 * 60 * 10
