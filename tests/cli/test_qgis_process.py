@@ -65,3 +65,14 @@ def test_register_through_qgis_process(qgis_process, test_scene, tmp_path):
     manifest = json.loads((folder / "run_manifest.json").read_text())
     assert manifest["stages"]["filter"]["kept"] == results["N_KEPT"]
     assert (folder / "report.html").read_text().count("<svg") == 2
+    # the stage algorithm redoes the run's estimate and refinement from the run's files
+    code, doc, _, err = qgis_process(
+        "--json", "run", "semreg:estimatetransform", "--", f"INPUT={folder / 'matches_kept.gpkg'}",
+        f"REFERENCE_SEMANTIC={folder / 'ortho_semantic.tif'}",
+        f"TARGET_SEMANTIC={folder / 'intensity_semantic.tif'}",
+        f"TARGET={folder / 'intensity.tif'}", f"TRANSFORM={tmp_path / 'again.json'}")
+    assert code == 0, err
+    assert doc["results"]["REFINE_WINDOWS"] == manifest["stages"]["refine"]["aligned"] >= 6
+    again = read_transform_json(tmp_path / "again.json")[0]
+    assert all(abs(getattr(again, k) - getattr(transform, k)) < 1e-9 for k in "abcd")
+    assert abs(again.e - transform.e) < 1e-6 and abs(again.f - transform.f) < 1e-6
