@@ -2,10 +2,12 @@
 
 Learned matchers collapse past about 15° of rotation (the paper's Table 7). So, on a few
 windows rich in markings, the target is tried at rotations over ±max_rotation in steps of
-`step` (only at 0° for rotation-invariant methods); each try counts the matches consistent
-with one similarity (RANSAC). The best angle's consistent matches, pooled over the windows, give
-one similarity target → reference: its rotation refines the angle and its shift takes out most
-of the offset, so every window is then matched with the target pre-aligned by it.
+`step` (only at 0° for rotation-invariant methods). Per angle, each window's matches
+consistent with one similarity (RANSAC) are pooled over the windows, and the angle is scored
+by the pooled matches that one similarity explains across all the windows: a window locked
+onto a repeated pattern on its own then adds nothing. The best angle's similarity target →
+reference refines the angle and its shift takes out most of the offset, so every window is
+then matched with the target pre-aligned by it.
 
 Repeated markings (crossing stripes, dashes) make matches that are off by one period yet well
 inside the prior offset. Once the coarse alignment is known, the true matches of a window all
@@ -35,7 +37,7 @@ def candidate_angles(max_rotation, step):
 
 
 def coarse_alignment(matcher, windows, angles, cell, progress):
-    """(similarity target → reference or None, {angle: consistent matches})."""
+    """(similarity target → reference or None, {angle: matches consistent across windows})."""
     tried = {float(a): [] for a in angles}
     total = len(angles) * len(windows)
     done = 0
@@ -48,12 +50,13 @@ def coarse_alignment(matcher, windows, angles, cell, progress):
                 tried[float(angle)].append(pairs.subset(inliers))
             done += 1
             progress.step(done / total)
-    counts = {a: sum(len(p) for p in parts) for a, parts in tried.items()}
+    fits = {a: _fit_similarity(Pairs.concat(parts), INLIER_CELLS * cell)
+            for a, parts in tried.items()}
+    counts = {a: int(inliers.sum()) for a, (_, inliers) in fits.items()}
     best = max(counts, key=counts.get)
-    if counts[best] < MIN_INLIERS:
-        return None, counts
-    found = _fit_similarity(Pairs.concat(tried[best]), INLIER_CELLS * cell)[0]
-    if found is None or abs(found.decompose()["scale_x"] - 1.0) > MAX_SCALE_ERROR:
+    found = fits[best][0]
+    if counts[best] < MIN_INLIERS or found is None or \
+            abs(found.decompose()["scale_x"] - 1.0) > MAX_SCALE_ERROR:
         return None, counts
     return found, counts
 
