@@ -2,7 +2,8 @@
 
 Per window: (1) paint = thin strokes brighter than the road around them: a white top-hat of
 log brightness (extract.py; robust to shadows, uneven light and intensity falloff), minus
-pixels whose colour rules paint out (colour.py: green, blue, sun flecks in shade); (2) its
+pixels whose colour rules paint out (colour.py: green, blue, and sun flecks or sunlit bays
+warmer than the shaded road within FLECK_REACH); (2) its
 connected parts are measured in metres (parts.py: minimum-area rectangle, fill, stroke width,
 holes, contrast against both sides, paint colour); (3) a part that fits no marking shape is
 split — by paint colour, around a box-shaped hole, by stroke width, along a straight run —
@@ -11,16 +12,18 @@ rules.py); (5) each kept part's edge is moved to its half-contrast level.
 
 How well it separates the 13 classes, measured by bench/bench_segment.py (IoU on three
 synthetic 80 m scenes at 2 cm, on the ground each sensor sees; ortho / MLS intensity):
-  pedestrian crossing 0.95 / 0.85, bicycle crossing 0.96 / 0.82, stop line 0.95 / 0.88,
-  straight arrow 0.77 / 0.59 (2.3 m² seen), straight+left 0.60 / 0.93, straight+right
-  0.86 / 0.83, left+right 0.98 / (not seen), dashed lane 0.58 / 0.78, waiting zone
-  0.87 / 0.58, directional restriction (double) line 0.96 / 0.80, speed-limit text
-  0.45 / 0.23, edge line 0.52 / 0.24, no-parking line 0.09 / 0.
-Background false positives: 6.2 % (ortho, mostly shadow edges) and 2.9 % (intensity, kerbs)
-of the marking area, besides outlines drawn a pixel or two fat (0.2 % / 7.3 %).
+  pedestrian crossing 0.96 / 0.85, bicycle crossing 0.97 / 0.82, stop line 0.94 / 0.88,
+  straight arrow 0.77 / 0.59 (2.3 m² seen), straight+left 0.68 / 0.93, straight+right
+  0.86 / 0.83, left+right 0.98 / (not seen), dashed lane 0.66 / 0.78, waiting zone
+  0.88 / 0.58, directional restriction (double) line 0.96 / 0.80, speed-limit text
+  0.45 / 0.23, edge line 0.68 / 0.24, no-parking line 0.09 / 0.
+Background false positives: 1.2 % (ortho: cars 0.2 %, kerbs 0.1 %, shadow edges 0.0 %, the
+rest off the road) and 2.9 % (intensity, kerbs) of the marking area, besides outlines drawn
+a pixel or two fat (0.2 % / 7.3 %).
 The zebra crossing of the 0.2 m IGN ortho is found; on the IGN LiDAR HD intensity at 0.2 m
 (a stripe two or three cells wide, its contrast near the noise) nothing is found yet.
-Arrows lose their class when a car or a crown's shadow hides the head. Edge lines are long
+Arrows lose their class when a car hides the head or touches the shaft (a white car's
+body joins the paint), or when a crown's shadow cuts them into pieces. Edge lines are long
 and mostly hidden by crowns and cars (the truth counts what is seen of them, the pieces
 between are short). No-parking lines are told by their red paint only: an intensity raster
 has no colour, so there they come out as edge lines (the nearest class), and in the ortho
@@ -34,7 +37,7 @@ import cv2
 import numpy as np
 
 from .colour import not_paint, paint_hue
-from .extract import brightness, contrast_scale, paint_mask, se_pixels
+from .extract import brightness, contrast_scale, paint_mask
 from .parts import find_parts, measure
 from .rules import classify
 from .shapes import BAR_STROKE, BIG_HOLE, kind
@@ -51,6 +54,7 @@ LINE_RUN = 1.0           # m: the straight run that tells a line from what touch
 INTENSITY_EDGE = 0.75    # edge level in intensity rasters (see ClassicalSegmenter)
 EDGE_BAND = 2            # px either side of the detected edge that refinement may move
 BOX_DEPTH = 0.5          # m: the inside of a box reaches this far from its outline
+FLECK_REACH = 0.5        # m: the road around a pixel whose tint tells a sun fleck
 
 
 class ClassicalSegmenter:
@@ -62,12 +66,18 @@ class ClassicalSegmenter:
         # the rasterizer's maximum filter (3 px by default) fattens marks by a pixel a side:
         # their edge in an intensity raster lies higher up the step
         self.edge_level = INTENSITY_EDGE if sensor == "intensity" else 0.5
+        # an ortho's edge cuts through roofs and yards, whose strips along it would pass for
+        # lines; an intensity raster ends on the road, where squares beyond its edge only
+        # trimmed kerb pieces into line-like ones (bench_segment)
+        self.open_edges = sensor != "intensity"
 
     def __call__(self, planes, valid):
         cell = self.cell
         hue = paint_hue(planes)
+        reach = int(round(FLECK_REACH / min(cell)))
         mask, contrast = paint_mask(planes, valid, min(cell),
-                                    not_paint(planes, hue, se_pixels(min(cell))))
+                                    lambda road: not_paint(planes, hue, reach, road),
+                                    self.open_edges)
         mask = _fill_small_holes(mask, SMALL_HOLE / (cell[0] * cell[1]))
         logb = np.where(valid, np.log(np.maximum(brightness(planes), 1.0)), np.nan)
         parts = []

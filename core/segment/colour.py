@@ -2,8 +2,11 @@
 
 Paint is white, yellow or red. Sunlit leaves are bright against shade and as thin as paint,
 but green; cars and roofs come in blues. Skylight alone lights a shadow, so everything in it
-turns blue — paint included — while sun flecks through a crown stay the neutral grey of
-sunlit ground: in a shadow they are warmer than their surroundings, and paint is not.
+turns blue — paint included — while sun flecks through a crown (and sunlit bays between
+shadows) stay the neutral grey of sunlit ground: they are warmer than the road around them,
+and paint is not. "Around" is the road surface only (pixels the caller found no brighter
+than their background) within half a metre, so neither the fleck itself nor sunlit ground
+farther off dilutes the shade's tint.
 """
 import cv2
 import numpy as np
@@ -12,6 +15,7 @@ FLOOR = 1.0
 GREEN_EXCESS, BLUE_EXCESS = 0.1, 0.25   # share of brightness a hue may stand out by
 CHROMA = 0.2             # share of brightness by which a paint hue stands out
 WARMER = 0.12            # log blue/red below the surroundings' that marks a sun fleck
+MIN_ROAD = 0.05         # share of road pixels in reach below which a tint is not judged
 YELLOW, RED = 2, 3
 
 
@@ -27,9 +31,9 @@ def paint_hue(planes):
     return hue
 
 
-def not_paint(planes, hue, reach):
+def not_paint(planes, hue, reach, road):
     """Pixels of an ortho that cannot be paint: green or blue ones, and sun flecks (grey
-    pixels warmer than the `reach` px around them). All False for a single band."""
+    pixels warmer than the `road` pixels within `reach` px). All False for a single band."""
     if planes.shape[0] < 3:
         return np.zeros(planes.shape[1:], bool)
     r, g, b = planes[:3]
@@ -38,5 +42,8 @@ def not_paint(planes, hue, reach):
     coloured = ((g - np.maximum(r, b)) >= GREEN_EXCESS * v) | \
         ((b - np.maximum(r, g)) >= BLUE_EXCESS * v)
     tint = np.log((b + 1.0) / (r + 1.0)).astype(np.float32)
-    around = cv2.blur(tint, (2 * reach + 1, 2 * reach + 1))
+    size = (2 * reach + 1, 2 * reach + 1)
+    weight = cv2.blur(road.astype(np.float32), size)
+    around = cv2.blur(np.where(road, tint, np.float32(0)), size) / np.maximum(weight, 1e-6)
+    around[weight < MIN_ROAD] = tint[weight < MIN_ROAD]    # no road in reach: no judgement
     return coloured | ((around - tint > WARMER) & (hue == 0))

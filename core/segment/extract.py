@@ -34,11 +34,13 @@ def se_pixels(cell):
     return n | 1
 
 
-def log_contrast(bright, valid, se, cell):
+def log_contrast(bright, valid, se, cell, open_edges=False):
     """log(b / local background): white top-hat of log brightness, nodata ignored.
 
     Pixel noise is smoothed first (more for the background, whose erosion would otherwise
-    follow the darkest grains of the asphalt).
+    follow the darkest grains of the asphalt). `open_edges`: beyond the raster's edge is
+    nodata too, so a strip along the edge narrower than the square (an ortho's roof behind
+    its parapet's groove) is its own background, not a bright band.
     """
     logb = np.log(np.maximum(bright, FLOOR)).astype(np.float32)
     fill = np.float32(np.median(logb[valid])) if valid.any() else np.float32(0)
@@ -46,10 +48,12 @@ def log_contrast(bright, valid, se, cell):
     kernel = cv2.getStructuringElement(cv2.MORPH_RECT, (se, se))
     smooth = _blur(logb, BACKGROUND_BLUR / cell)
     logb = _blur(logb, SIGNAL_BLUR / cell)
-    eroded = cv2.erode(np.where(valid, smooth, np.float32(np.inf)), kernel,
-                       borderType=cv2.BORDER_REPLICATE)
+    r = se // 2 if open_edges else 0
+    padded = np.pad(np.where(valid, smooth, np.float32(np.inf)), r, constant_values=np.inf)
+    eroded = cv2.erode(padded, kernel, borderType=cv2.BORDER_CONSTANT, borderValue=np.inf)
     eroded[~np.isfinite(eroded)] = -np.inf      # no valid pixel in reach: no background
-    background = cv2.dilate(eroded, kernel, borderType=cv2.BORDER_REPLICATE)
+    background = cv2.dilate(eroded, kernel, borderType=cv2.BORDER_CONSTANT,
+                            borderValue=-np.inf)[r:r + bright.shape[0], r:r + bright.shape[1]]
     out = logb - background
     out[~valid | ~np.isfinite(out)] = 0.0
     return out
@@ -75,9 +79,11 @@ def hysteresis(contrast, high, low):
     return keep[labels]
 
 
-def paint_mask(planes, valid, cell, excluded):
-    """(paint mask bool, log contrast float32) of a window; `excluded` pixels are no paint."""
-    contrast = log_contrast(brightness(planes), valid, se_pixels(cell), cell)
-    contrast[excluded] = 0.0
+def paint_mask(planes, valid, cell, exclude, open_edges=False):
+    """(paint mask bool, log contrast float32) of a window. `exclude(road)` gives the pixels
+    that are no paint from the road surface (valid pixels no brighter than their background
+    by LOW)."""
+    contrast = log_contrast(brightness(planes), valid, se_pixels(cell), cell, open_edges)
     k = contrast_scale(cell)
+    contrast[exclude(valid & (contrast <= LOW * k))] = 0.0
     return hysteresis(contrast, HIGH * k, LOW * k), contrast

@@ -18,6 +18,9 @@ from semantic_registration.core.geom_raster import burn
 from semantic_registration.core.raster_io import open_raster, raster_grid
 from semantic_registration.core.rasterize import rasterize_pointcloud
 from semantic_registration.core.segment import segment_markings
+from semantic_registration.core.segment.classical import FLECK_REACH
+from semantic_registration.core.segment.colour import not_paint, paint_hue
+from semantic_registration.core.segment.extract import log_contrast, paint_mask, se_pixels
 from semantic_registration.core.segment.source import open_source
 from semantic_registration.core.synthetic.layout import make_layout
 from semantic_registration.core.synthetic.ortho import covered_area
@@ -113,3 +116,57 @@ def test_ign_zebra_crossing_is_found(realdata, tmp_path):
     elsewhere = pred.copy()
     elsewhere[200:, :60] = 0
     assert (elsewhere == class_id("pedestrian_crossing")).sum() < 30
+
+
+def _shaded_road(size=300):
+    """A 6 m square of asphalt at 2 cm crossed by a 1.2 m wide shadow (a trunk's: lit by the
+    blue sky only)."""
+    planes = np.empty((3, size, size), np.float32)
+    planes[:] = np.array([100.0, 102.0, 106.0])[:, None, None]
+    shade = np.zeros((size, size), bool)
+    shade[:, 100:160] = True
+    return planes, shade
+
+
+def _shade(planes, shade):
+    planes[:, shade] *= np.array([0.39, 0.43, 0.51], np.float32)[:, None]
+
+
+def test_sun_flecks_are_no_paint_but_paint_in_and_beside_shade_is():
+    """A neutral fleck of sun in a shadow passes the top-hat like paint; its tint, warmer
+    than the shaded road around it (not the sunlit road farther off), tells it apart. A
+    line crossing the shadow stays paint in it and in the sun (half a metre from its hard
+    edges)."""
+    rng = np.random.default_rng(1)
+    planes, shade = _shaded_road()
+    planes[:, 200:206, 20:280] = np.array([230.0, 230.0, 226.0])[:, None, None]
+    _shade(planes, shade)
+    yy, xx = np.mgrid[:300, :300]
+    fleck = (yy - 80) ** 2 + (xx - 130) ** 2 <= 10 ** 2
+    planes[:, fleck] = np.array([100.0, 102.0, 106.0])[:, None]
+    planes += rng.normal(0, 1.5, planes.shape).astype(np.float32)
+    valid = np.ones((300, 300), bool)
+    hue = paint_hue(planes)
+    reach = int(round(FLECK_REACH / 0.02))
+    mask, _ = paint_mask(planes, valid, 0.02, lambda road: not_paint(planes, hue, reach, road),
+                         open_edges=True)
+    assert mask[fleck].mean() < 0.1
+    line = np.zeros((300, 300), bool)
+    line[201:205, 30:270] = True
+    assert mask[line & shade].mean() > 0.9
+    assert mask[201:205, 30:75].mean() > 0.95 and mask[201:205, 185:270].mean() > 0.95
+
+
+def test_a_strip_along_the_raster_edge_is_its_own_background():
+    """A roof strip behind a dark groove, narrower than the top-hat's square, at the raster's
+    edge: seen as a bright band unless beyond the edge counts as nodata (open_edges)."""
+    bright = np.full((200, 200), 150.0, np.float32)
+    bright[:, 175:181] = 60.0                 # the groove; the strip is the last 19 columns
+    valid = np.ones(bright.shape, bool)
+    se = se_pixels(0.02)
+    assert se // 2 > 19
+    closed = log_contrast(bright, valid, se, 0.02)
+    opened = log_contrast(bright, valid, se, 0.02, open_edges=True)
+    assert closed[:, 185:].mean() > 0.6
+    assert np.abs(opened[:, 185:]).max() < 0.05
+    assert np.abs(opened[:, :170] - closed[:, :170]).max() < 1e-6   # inside: as before
