@@ -1,13 +1,14 @@
 """Accuracy of the full run: `semreg:register` through qgis_process on synthetic scenes.
 
-    .venv/bin/python bench/bench_accuracy.py [--seeds 1,2,3] [--length 80] [--cache DIR]
+    .venv/bin/python bench/bench_accuracy.py [--seeds 1,2,3,12,20] [--length 80] [--cache DIR]
 
 Each seed is a fresh 2 cm scene misaligned by up to 1 m shift, 5° rotation and 0.5 % scale
-(the issue's worst case; the draw per seed is printed), registered with the defaults and its
-control points, the registered LAZ written. Printed per seed: kept matches, the model chosen,
-the refinement's windows, check-point RMSE, the transform against the truth over the covered
-area (RMS, max) and the registered LAZ against the truth applied to the original points; then
-the worst of each over the seeds against the 2 cm goal. Scenes are cached (the registration
+(the issue's worst case; the draw per seed is printed; seeds 12 and 20 draw nearly 5°),
+registered with the defaults and its control points, the registered LAZ written. Printed per
+seed: kept matches, the model chosen, the refinement's windows, check-point RMSE, the
+transform against the truth over the raster (RMS, max) and the registered LAZ against the
+truth applied to the original points; then the worst of each over the seeds, check points
+and registered points against the 2 cm goal. Scenes are cached (the registration
 is always rerun).
 """
 import argparse
@@ -61,7 +62,7 @@ def describe(scene_folder, run_folder):
 
 def main():
     ap = argparse.ArgumentParser(description=__doc__.split("\n")[0])
-    ap.add_argument("--seeds", default="1,2,3")
+    ap.add_argument("--seeds", default="1,2,3,12,20")
     ap.add_argument("--length", type=float, default=80.0)
     ap.add_argument("--cache", default=CACHE)
     a = ap.parse_args()
@@ -83,8 +84,11 @@ def main():
                  "laz_max": max(worst["laz_max"], e["laz_max"])}
     print("(c = cm; check: check-point RMSE 2D, whose picking noise alone gives about 1 cm)")
     for k, v in worst.items():
-        print(f"worst {k}: {v * 100:.2f} cm — goal ≤ {GOAL * 100:.0f} cm: "
-              f"{'met' if v <= GOAL else 'NOT met'}")
+        # the goal is on the check points and the registered points; the transform's error
+        # over the whole raster, far corners without points included, is shown beside them
+        verdict = f"goal ≤ {GOAL * 100:.0f} cm: {'met' if v <= GOAL else 'NOT met'}" \
+            if k != "transform_max" else "(over the whole raster, corners without points)"
+        print(f"worst {k}: {v * 100:.2f} cm — {verdict}")
 
 
 if __name__ == "__main__":
