@@ -1,5 +1,7 @@
 """Result layers arrive styled: class colours for markings, status colours for matches,
 exaggerated arrows for residuals. Applied by a post-processor when Processing loads a layer."""
+import collections
+
 from qgis.core import (QgsArrowSymbolLayer, QgsCategorizedSymbolRenderer, QgsFillSymbol,
                        QgsGeometryGeneratorSymbolLayer, QgsLineSymbol, QgsMarkerSymbol,
                        QgsProcessingLayerPostProcessorInterface, QgsRendererCategory,
@@ -57,7 +59,9 @@ def style_control_points(layer):
 class StylePostProcessor(QgsProcessingLayerPostProcessorInterface):
     """Applies one style function to a layer once Processing has loaded it."""
 
-    _alive = []  # sip deletes unreferenced post-processors before they run
+    # sip deletes unreferenced post-processors before they run; one is used once, when its
+    # run completes, so the last few hundred are plenty to keep
+    _alive = collections.deque(maxlen=256)
 
     def __init__(self, style):
         super().__init__()
