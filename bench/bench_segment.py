@@ -15,8 +15,8 @@ truth marking area and split by where it falls: within EDGE_BAND of a truth mark
 outline drawn a pixel or two fat, which the IoU counts already), or on cars, shadow edges,
 kerbs and elsewhere (the background false positives proper). The big raster is a VRT
 mosaic of one scene's ortho; each big run is a fresh subprocess reporting its own peak RSS.
-The onnx timing uses the tiny rule-based test model (tests/data/tiny_yoloseg.onnx): it
-measures tiling, I/O, decoding and stitching, not a real network.
+The onnx timing uses the YOLO11n-seg test model (tests/data/yolo11n_seg.onnx, a real
+network with our 13 class names, so no class map), on 2 onnxruntime threads.
 """
 import argparse
 import json
@@ -31,7 +31,7 @@ import numpy as np
 
 CACHE = "/tmp/semreg-bench-segment"
 HERE = os.path.dirname(os.path.abspath(__file__))
-MODEL = os.path.join(HERE, "..", "tests", "data", "tiny_yoloseg.onnx")
+MODEL = os.path.join(HERE, "..", "tests", "data", "yolo11n_seg.onnx")
 GOALS = {"pedestrian_crossing": 0.8, "straight_arrow": 0.8, "straight_left_arrow": 0.8,
          "straight_right_arrow": 0.8, "left_right_arrow": 0.8, "stop_line": 0.8,
          "dashed_lane": 0.6}
@@ -187,18 +187,14 @@ def _add(total, stats):
 
 
 def _onnx_time(folder):
-    """s/MP of the onnx method (tiny test model) on the scene's ortho."""
+    """s/MP of the onnx method (YOLO11n-seg test model) on the scene's ortho."""
     from semantic_registration.core.raster_io import raster_grid
     from semantic_registration.core.segment import segment_markings
 
     raster = os.path.join(folder, "ortho.tif")
-    cmap = os.path.join(folder, "class_map.json")
-    with open(cmap, "w") as fh:
-        json.dump({"zebra": "pedestrian_crossing", "stop": "stop_line", "other": None}, fh)
     start = time.perf_counter()
     segment_markings(raster, os.path.join(folder, "semantic_onnx.tif"),
-                     os.path.join(folder, "markings_onnx.gpkg"), method="onnx", model=MODEL,
-                     class_map=cmap)
+                     os.path.join(folder, "markings_onnx.gpkg"), method="onnx", model=MODEL)
     grid = raster_grid(raster)
     return (time.perf_counter() - start) / (grid.width * grid.height / 1e6)
 
@@ -254,12 +250,7 @@ def _child(method, raster, out, polygons):
 def _run_child(method, raster, out, polygons):
     from semantic_registration.core.segment import segment_markings
 
-    kw = {}
-    if method == "onnx":
-        cmap = out + ".class_map.json"
-        with open(cmap, "w") as fh:
-            json.dump({"zebra": "pedestrian_crossing", "stop": "stop_line", "other": None}, fh)
-        kw = {"model": MODEL, "class_map": cmap}
+    kw = {"model": MODEL} if method == "onnx" else {}
     summary = segment_markings(raster, out, polygons, method=method, **kw)
     summary["peak_mb"] = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024
     print(json.dumps(summary))
