@@ -38,7 +38,8 @@ def _transform(path):
     return {"n": res.get("n"), "rmse_2d": res.get("rmse_2d"), "crs": crs,
             "shift": (float(tx - ox), float(ty - oy)), "rotation_deg": parts["rotation_deg"],
             "scale_ppm": 1e6 * ((parts["scale_x"] + parts["scale_y"]) / 2 - 1.0),
-            "warnings": doc.get("warnings") or []}
+            "model": doc.get("model"), "auto": "model_selection" in doc,
+            "refinement": doc.get("refinement") or {}, "warnings": doc.get("warnings") or []}
 
 
 def _accuracy(path):
@@ -98,6 +99,9 @@ def summary_rows(s):
         rows.append(("Correction", f"shift {t['shift'][0]:+.3f}, {t['shift'][1]:+.3f} m · "
                                    f"rotation {t['rotation_deg']:+.3f}° · "
                                    f"scale {t['scale_ppm']:+.0f} ppm"))
+        rows.append(("Model", f"{t['model']}{' (auto)' if t['auto'] else ''}"))
+        rows.append(("Refinement", _refinement(t["refinement"])))
+        rows += [("Warning", w) for w in t["warnings"]]
     if "accuracy" in s:
         for group in ("control", "check"):
             a = s["accuracy"][group]
@@ -105,6 +109,13 @@ def summary_rows(s):
                 rows.append((f"{group.capitalize()} RMSE", f"{_cm(a['rmse_2d'])} "
                                                            f"({a['n']} points)"))
     return rows
+
+
+def _refinement(r):
+    if r.get("applied"):
+        return (f"{r['aligned']} windows aligned, transform moved up to "
+                f"{_cm(r.get('change'))}")
+    return r.get("note") or "not run"
 
 
 def summary_line(s):

@@ -152,6 +152,7 @@ def test_stage_by_stage_to_the_report(dock, wait, tmp_path, cp_layer, test_scene
     assert sum(s["rejected_by_reason"].values()) == s["rejected"]
     _check_chain(folder, test_scene, cp_layer)
     assert "Check RMSE" in dock.summary_label.text()
+    assert "windows aligned, transform moved up to" in dock.summary_label.text()
     assert dock.report_path() == stages.files(folder)["report"]
     assert dock.report_button.isEnabled() and dock.apply_button.isEnabled()
     kept = layers["Kept matches"]
