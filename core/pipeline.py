@@ -104,7 +104,7 @@ def register(ortho, pointclouds, folder, params=None, progress=NO_PROGRESS):
     refinement = {"applied": False, "note": "turned off"}
     if params.refine:
         fit, refinement = run.stage("refine", 0.03, lambda p: refine_fit(
-            fit, kept, paths["ortho_semantic"], paths["intensity_semantic"], params.model,
+            fit, kept, paths["ortho_semantic"], paths["intensity_semantic"],
             coverage=paths["intensity"], cell=cell, progress=p))
         run.summaries["refine"] = refinement
     crs = _crs_name(crs_wkt)

@@ -81,7 +81,7 @@ class EstimateTransformAlgorithm(SemregAlgorithm):
                 if self.parameterAsRasterLayer(parameters, "TARGET", context) else None
             fit, refinement = refine_fit(
                 fit, matches, *(raster_file(self, parameters, n, context) for n in semantic),
-                model, coverage=coverage, progress=progress_for(feedback))
+                coverage=coverage, progress=progress_for(feedback))
             feedback.pushInfo(refinement.get("note") or
                               f"refined on {refinement['aligned']} windows: the transform "
                               f"moved by up to {refinement['change']:.4f} m")

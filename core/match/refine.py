@@ -32,13 +32,14 @@ MIN_WINDOWS = 6       # fewer correspondences: the matches' fit is kept
 ECC_CRITERIA = (cv2.TERM_CRITERIA_EPS | cv2.TERM_CRITERIA_COUNT, 50, 1e-4)
 
 
-def refine_fit(fit, matches, reference_semantic, target_semantic, model, *, coverage=None,
+def refine_fit(fit, matches, reference_semantic, target_semantic, *, coverage=None,
                cell=None, window=WINDOW, progress=NO_PROGRESS):
     """(Fit, summary): `fit` (of `matches`) refined on the semantic rasters.
 
-    The returned fit's transform comes from the window correspondences (its standard errors
-    and sigma0 too); its residuals are those of `matches` under it, so the residual layer and
-    the .points file still describe the matches. With fewer than MIN_WINDOWS usable windows
+    The returned fit's transform comes from the window correspondences, in the fit's model
+    (chosen on the far more numerous matches), as do its standard errors and sigma0; its
+    residuals are those of `matches` under it, so the residual layer and the .points file
+    still describe the matches. With fewer than MIN_WINDOWS usable windows
     the matches' fit is returned unchanged and the summary says why. coverage: the target's
     data raster (the intensity raster), whose nodata cells are left out of the comparison.
     """
@@ -54,15 +55,16 @@ def refine_fit(fit, matches, reference_semantic, target_semantic, model, *, cove
             return replace(fit, warnings=[*fit.warnings, _disagreement(summary)]), summary
         return fit, summary
     try:
-        dense = fit_transform(src, dst, model)
+        dense = fit_transform(src, dst, fit.model)
     except EstimationError as exc:
         summary.update(applied=False, note=f"refinement not fitted: {exc}")
         return fit, summary
     t = dense.transform
     residuals = np.column_stack(t.apply(matches.src[:, 0], matches.src[:, 1])) - matches.dst
-    summary.update(applied=True, model=dense.model, rmse_windows=dense.stats()["rmse_2d"],
+    summary.update(applied=True, rmse_windows=dense.stats()["rmse_2d"],
                    change=_largest_change(fit.transform, t, src))
-    return replace(dense, residuals=residuals, warnings=fit.warnings), summary
+    return replace(dense, residuals=residuals, warnings=fit.warnings,
+                   selection=fit.selection), summary
 
 
 def window_shifts(reference_semantic, target_semantic, transform, *, coverage=None,

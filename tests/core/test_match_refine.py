@@ -41,10 +41,12 @@ def test_a_slightly_wrong_fit_is_pulled_onto_the_truth(pair):
     centre = [float(np.mean(v)) for v in probe]
     wrong = Affine.similarity(1.001, 0.05, 0.03, -0.02, about=centre).compose(truth)
     matches = _matches_of(wrong, pair)
-    fit = fit_transform(matches.src, matches.dst, "similarity")
+    fit = fit_transform(matches.src, matches.dst, "auto")
     refined, summary = refine_fit(fit, matches, pair["ortho_semantic"],
-                                  pair["intensity_semantic"], "similarity")
+                                  pair["intensity_semantic"])
     assert summary["applied"] and summary["aligned"] >= MIN_WINDOWS
+    # the model is the one chosen on the matches, not chosen again on a few windows
+    assert refined.model == fit.model and refined.selection == fit.selection
     before, after = _error(fit.transform, truth, probe), _error(refined.transform, truth, probe)
     assert before > 0.04 and after < 0.5 * before
     # residuals still describe the matches, under the refined transform
@@ -68,7 +70,7 @@ def test_a_wrong_fit_is_kept_but_flagged(pair):
     matches = _matches_of(far.compose(truth), pair)
     fit = fit_transform(matches.src, matches.dst, "similarity")
     refined, summary = refine_fit(fit, matches, pair["ortho_semantic"],
-                                  pair["intensity_semantic"], "similarity")
+                                  pair["intensity_semantic"])
     assert refined.transform == fit.transform and not summary["applied"]
     assert "kept" in summary["note"] and summary["with_markings"] >= MIN_WINDOWS
     assert any("do not meet under the fitted transform" in w for w in refined.warnings)
@@ -79,5 +81,5 @@ def test_too_few_marked_windows_keep_the_fit_quietly(pair):
     matches = _matches_of(truth, pair)
     fit = fit_transform(matches.src, matches.dst, "similarity")
     refined, summary = refine_fit(fit, matches, pair["ortho_semantic"],
-                                  pair["intensity_semantic"], "similarity", window=60.0)
+                                  pair["intensity_semantic"], window=60.0)
     assert refined is fit and not summary["applied"] and summary["with_markings"] < MIN_WINDOWS

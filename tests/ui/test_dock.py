@@ -119,7 +119,7 @@ def _check_chain(folder, test_scene, cp_layer):
     kept, _ = read_matches(f["kept"])
     assert doc["refinement"]["applied"]
     refit = refine_fit(fit_transform(kept.src, kept.dst, doc["model"]), kept,
-                       f["ortho_semantic"], f["intensity_semantic"], doc["model"],
+                       f["ortho_semantic"], f["intensity_semantic"],
                        coverage=f["intensity"])[0].transform
     probe = np.array(raster_grid(test_scene["ortho"]).bounds).reshape(2, 2).mean(axis=0)
     assert np.allclose(found.apply(*probe), refit.apply(*probe), rtol=0, atol=1e-6)
