@@ -62,3 +62,22 @@ def qgis_process(tmp_path_factory):
         return proc.returncode, doc, proc.stdout, proc.stderr
 
     return run
+
+
+@pytest.hookimpl(trylast=True)
+def pytest_unconfigure(config):
+    """Leave without Python's final teardown once pytest has reported.
+
+    After QgsApplication.exitQgis(), sip may destroy leftover Qt/QGIS wrappers in any order
+    while the interpreter shuts down, and now and then that segfaults (seen once in a CI run
+    whose tests had all passed), turning a green run red. Everything is written by now.
+    """
+    import sys
+
+    sys.stdout.flush()
+    sys.stderr.flush()
+    os._exit(int(getattr(config, "_semreg_exitstatus", 0)))
+
+
+def pytest_sessionfinish(session, exitstatus):
+    session.config._semreg_exitstatus = exitstatus
