@@ -64,19 +64,22 @@ def qgis_process(tmp_path_factory):
     return run
 
 
-@pytest.hookimpl(trylast=True)
+@pytest.hookimpl(tryfirst=True)
 def pytest_unconfigure(config):
-    """Leave without Python's final teardown once pytest has reported.
+    """Leave, with pytest's exit status, as soon as pytest has reported.
 
-    After QgsApplication.exitQgis(), sip may destroy leftover Qt/QGIS wrappers in any order
-    while the interpreter shuts down, and now and then that segfaults (seen once in a CI run
-    whose tests had all passed), turning a green run red. Everything is written by now.
+    After QgsApplication.exitQgis() a garbage collection of leftover Qt/QGIS wrappers can
+    segfault: pytest's own unconfigure (unraisableexception's gc_collect_harder) did so in CI
+    runs whose tests had all passed, turning them red. Everything is written by now.
     """
     import sys
 
+    status = getattr(config, "_semreg_exitstatus", None)
+    if status is None:        # no session ran (a usage error): let pytest end as it will
+        return
     sys.stdout.flush()
     sys.stderr.flush()
-    os._exit(int(getattr(config, "_semreg_exitstatus", 0)))
+    os._exit(int(status))
 
 
 def pytest_sessionfinish(session, exitstatus):
