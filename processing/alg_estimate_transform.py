@@ -7,7 +7,7 @@ from qgis.core import (QgsProcessing, QgsProcessingOutputNumber, QgsProcessingOu
 from ..core.estimate import CHOICES, estimate_outputs, fit_transform
 from ..core.match.refine import refine_fit
 from .base import SemregAlgorithm, progress_for
-from .qgis_io import crs_strings, matches_from_source, raster_file
+from .qgis_io import crs_strings, matches_from_source, optional_raster_file
 from .styles import load_styled, style_residuals
 
 
@@ -74,14 +74,14 @@ class EstimateTransformAlgorithm(SemregAlgorithm):
             source, only_kept=self.parameterAsBool(parameters, "ONLY_KEPT", context))
         model = CHOICES[self.parameterAsEnum(parameters, "MODEL", context)]
         fit = fit_transform(matches.src, matches.dst, model)
-        semantic = ("REFERENCE_SEMANTIC", "TARGET_SEMANTIC")
+        semantic = [optional_raster_file(self, parameters, n, context)
+                    for n in ("REFERENCE_SEMANTIC", "TARGET_SEMANTIC")]
         refinement = {"applied": False, "note": "no semantic rasters given"}
-        if all(self.parameterAsRasterLayer(parameters, n, context) for n in semantic):
-            coverage = raster_file(self, parameters, "TARGET", context) \
-                if self.parameterAsRasterLayer(parameters, "TARGET", context) else None
+        if all(semantic):
             fit, refinement = refine_fit(
-                fit, matches, *(raster_file(self, parameters, n, context) for n in semantic),
-                coverage=coverage, progress=progress_for(feedback))
+                fit, matches, *semantic,
+                coverage=optional_raster_file(self, parameters, "TARGET", context),
+                progress=progress_for(feedback))
             feedback.pushInfo(refinement.get("note") or
                               f"refined on {refinement['aligned']} windows: the transform "
                               f"moved by up to {refinement['change']:.4f} m")

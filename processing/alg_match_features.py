@@ -9,7 +9,7 @@ from qgis.core import (QgsProcessing, QgsProcessingOutputNumber, QgsProcessingOu
 from ..core.match import MATCH_ON, METHODS, match_features
 from ..core.matches import write_matches
 from .base import SemregAlgorithm, progress_for
-from .qgis_io import crs_strings, raster_file
+from .qgis_io import crs_strings, optional_raster_file, raster_file
 from .styles import load_styled, style_matches
 
 Number = QgsProcessingParameterNumber.Type
@@ -127,14 +127,12 @@ class MatchFeaturesAlgorithm(SemregAlgorithm):
         def number(name):
             return self.parameterAsDouble(parameters, name, context) if given(name) else None
 
-        def semantic(name):
-            return raster_file(self, parameters, name, context) if given(name) else None
-
         matches, summary = match_features(
             raster_file(self, parameters, "REFERENCE", context),
             raster_file(self, parameters, "TARGET", context),
-            reference_semantic=semantic("REFERENCE_SEMANTIC"),
-            target_semantic=semantic("TARGET_SEMANTIC"),
+            reference_semantic=optional_raster_file(self, parameters, "REFERENCE_SEMANTIC",
+                                                    context),
+            target_semantic=optional_raster_file(self, parameters, "TARGET_SEMANTIC", context),
             method=METHODS[self.parameterAsEnum(parameters, "METHOD", context)],
             match_on=MATCH_ON[self.parameterAsEnum(parameters, "MATCH_ON", context)],
             cell_size=number("CELL_SIZE"),

@@ -8,7 +8,7 @@ from qgis.core import (QgsProcessing, QgsProcessingOutputNumber,
 from ..core.rasterize.ground import CsfParams
 from ..core.rasterize.stage import rasterize_pointcloud
 from .base import SemregAlgorithm, progress_for
-from .qgis_io import crs_strings, raster_file
+from .qgis_io import crs_strings, optional_raster_file
 
 Number = QgsProcessingParameterNumber.Type
 GROUND = ["csf", "classification", "none"]
@@ -81,8 +81,7 @@ class RasterizePointCloudAlgorithm(SemregAlgorithm):
             self.addOutput(QgsProcessingOutputNumber(name, self.tr(label)))
 
     def run_stage(self, parameters, context, feedback):
-        reference = (raster_file(self, parameters, "REFERENCE", context)
-                     if parameters.get("REFERENCE") else None)
+        reference = optional_raster_file(self, parameters, "REFERENCE", context)
         crs = self.parameterAsCrs(parameters, "CRS", context)
         extent = None
         if parameters.get("EXTENT"):

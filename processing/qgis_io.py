@@ -49,6 +49,13 @@ def raster_file(alg, parameters, name, context):
     return layer.source().split("|")[0]
 
 
+def optional_raster_file(alg, parameters, name, context):
+    """raster_file of an optional raster parameter; None when it is not given."""
+    if parameters.get(name) in (None, ""):
+        return None
+    return raster_file(alg, parameters, name, context)
+
+
 def crs_strings(crs):
     """(authority id or WKT, WKT) of a QgsCoordinateReferenceSystem."""
     wkt = crs.toWkt(crs.WktVariant.WKT1_GDAL) if crs.isValid() else ""
