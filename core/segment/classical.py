@@ -75,9 +75,9 @@ class ClassicalSegmenter:
         cell = self.cell
         hue = paint_hue(planes)
         reach = int(round(FLECK_REACH / min(cell)))
-        mask, contrast = paint_mask(planes, valid, min(cell),
-                                    lambda road: not_paint(planes, hue, reach, road),
-                                    self.open_edges)
+        mask, contrast, bare = paint_mask(planes, valid, min(cell),
+                                          lambda road: not_paint(planes, hue, reach, road),
+                                          self.open_edges)
         mask = _fill_small_holes(mask, SMALL_HOLE / (cell[0] * cell[1]))
         logb = np.where(valid, np.log(np.maximum(brightness(planes), 1.0)), np.nan)
         parts = []
@@ -85,7 +85,7 @@ class ClassicalSegmenter:
             parts += _decompose(p, logb, hue, cell)
         least = MIN_CONTRAST * contrast_scale(min(cell))
         parts = [p for p in parts if p.contrast >= least or p.colour != "white"]
-        markings = classify(parts, cell)
+        markings = classify(parts, cell, bare)
         for m in markings:
             for p in m.parts:
                 _refine_edge(p, contrast, self.edge_level)

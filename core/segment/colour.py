@@ -4,9 +4,10 @@ Paint is white, yellow or red. Sunlit leaves are bright against shade and as thi
 but green; cars and roofs come in blues. Skylight alone lights a shadow, so everything in it
 turns blue — paint included — while sun flecks through a crown (and sunlit bays between
 shadows) stay the neutral grey of sunlit ground: they are warmer than the road around them,
-and paint is not. "Around" is the road surface only (pixels the caller found no brighter
-than their background) within half a metre, so neither the fleck itself nor sunlit ground
-farther off dilutes the shade's tint.
+and paint in the shade is not. "Around" is the road surface only (pixels the caller found no
+brighter than their background) within half a metre, so neither the fleck itself nor sunlit
+ground farther off dilutes the shade's tint. Sunlit paint beside a shadow is warm too, but a
+fleck is at most as bright as sunlit road, and paint is brighter.
 """
 import cv2
 import numpy as np
@@ -16,6 +17,9 @@ GREEN_EXCESS, BLUE_EXCESS = 0.1, 0.25   # share of brightness a hue may stand ou
 CHROMA = 0.2             # share of brightness by which a paint hue stands out
 WARMER = 0.12            # log blue/red below the surroundings' that marks a sun fleck
 MIN_ROAD = 0.05         # share of road pixels in reach below which a tint is not judged
+SUNLIT = 90              # percentile of the road's brightness taken as sunlit road
+FLECK_MARGIN = 0.1       # log brightness over sunlit road that no fleck reaches
+PERCENTILE_STEP = 7      # every 7th road pixel is plenty for that percentile
 YELLOW, RED = 2, 3
 
 
@@ -33,7 +37,8 @@ def paint_hue(planes):
 
 def not_paint(planes, hue, reach, road):
     """Pixels of an ortho that cannot be paint: green or blue ones, and sun flecks (grey
-    pixels warmer than the `road` pixels within `reach` px). All False for a single band."""
+    pixels warmer than the `road` pixels within `reach` px and no brighter than sunlit road).
+    All False for a single band."""
     if planes.shape[0] < 3:
         return np.zeros(planes.shape[1:], bool)
     r, g, b = planes[:3]
@@ -46,4 +51,8 @@ def not_paint(planes, hue, reach, road):
     weight = cv2.blur(road.astype(np.float32), size)
     around = cv2.blur(np.where(road, tint, np.float32(0)), size) / np.maximum(weight, 1e-6)
     around[weight < MIN_ROAD] = tint[weight < MIN_ROAD]    # no road in reach: no judgement
-    return coloured | ((around - tint > WARMER) & (hue == 0))
+    fleck = (around - tint > WARMER) & (hue == 0)
+    if road.any():
+        sunlit = np.percentile(v[road][::PERCENTILE_STEP], SUNLIT)
+        fleck &= v <= sunlit * np.exp(FLECK_MARGIN)
+    return coloured | fleck

@@ -80,10 +80,13 @@ def hysteresis(contrast, high, low):
 
 
 def paint_mask(planes, valid, cell, exclude, open_edges=False):
-    """(paint mask bool, log contrast float32) of a window. `exclude(road)` gives the pixels
-    that are no paint from the road surface (valid pixels no brighter than their background
-    by LOW)."""
+    """(paint mask bool, log contrast float32, bare road bool) of a window. `exclude(road)`
+    gives the pixels that are no paint from the road surface (valid pixels no brighter than
+    their background by LOW); bare road is the road surface that is not excluded: ground
+    seen to hold no paint."""
     contrast = log_contrast(brightness(planes), valid, se_pixels(cell), cell, open_edges)
     k = contrast_scale(cell)
-    contrast[exclude(valid & (contrast <= LOW * k))] = 0.0
-    return hysteresis(contrast, HIGH * k, LOW * k), contrast
+    road = valid & (contrast <= LOW * k)
+    excluded = exclude(road)
+    contrast[excluded] = 0.0
+    return hysteresis(contrast, HIGH * k, LOW * k), contrast, road & ~excluded

@@ -4,7 +4,9 @@ Single parts are told apart by their shape (shapes.kind); crossings are rows of 
 or squares; lines are sorted by pairing (double lines), colour (orthos) and length; digits
 come in rows. Symbols that stand alone — stop lines, arrows — are only kept with road
 context: a line, crossing or waiting zone close by (roof edges and façade bands are bright
-bars too, but no lane line runs beside them).
+bars too, but no lane line runs beside them). A line's pieces are dashes only where the road
+beyond their ends is seen bare: pieces that end at a crown, a car or a hole in the data are
+what is seen of a continuous line, however regular the trees that cut it.
 """
 from collections import defaultdict
 from dataclasses import dataclass
@@ -15,8 +17,8 @@ from shapely import affinity
 from shapely.geometry import box
 
 from ..classes import class_id
-from .groups import (angle_diff, double_lines, line_chains, square_groups, stripe_groups,
-                     text_rows)
+from .groups import (ANGLE_TOL, angle_diff, double_lines, line_chains, square_groups,
+                     stripe_groups, text_rows)
 from .shapes import arrow_class, kind
 
 LONG_LINE = 6.0          # m: a line at least this long is a continuous line
@@ -27,7 +29,11 @@ DASH_SPREAD = 0.25       # dashes of one line differ in length by less than this
 CONTEXT = 10.0           # m: a stop line or an arrow has a line or crossing this close
 ACROSS = np.radians(60.0)  # at least this far off parallel counts as across
 ZONE = class_id("motorcycle_waiting_zone")
+STRAIGHT = class_id("straight_arrow")
 FULL_CONTRAST = 0.7      # log contrast of fresh paint; scores fall below it
+CLEARANCE = 0.3          # m: an arrow keeps at least this far from the lines beside it
+END_LOOK = (0.1, 0.6)    # m beyond a line's end where the road shows whether it ends there
+BARE_END = 0.6           # share of that stretch seen bare for the end to be the paint's own
 
 
 @dataclass
@@ -37,8 +43,9 @@ class Marking:
     parts: list
 
 
-def classify(parts, cell):
-    """Markings (each one or more parts) among `parts`; parts that fit no class are left out."""
+def classify(parts, cell, bare=None):
+    """Markings (each one or more parts) among `parts`; parts that fit no class are left out.
+    `bare`: the window's road seen to hold no paint (None: every line's ends count as seen)."""
     by_kind = defaultdict(list)
     for p in parts:
         by_kind[kind(p, cell)].append(p)
@@ -46,13 +53,14 @@ def classify(parts, cell):
     context += [_marking(class_id("bicycle_crossing"), g, _mean_fill(g))
                 for g in _members(by_kind["square"], square_groups)]
     crossings, bars = _crossings(by_kind["bar"])
-    context += crossings + _lines(by_kind["line"])
+    context += crossings + _lines(by_kind["line"], lambda p: _ends_bare(p, bare, cell))
     # lane lines end at a stop line and crossing stripes run across it
     stops = _near([_marking(class_id("stop_line"), [b], b.fill) for b in bars
                    if STOP[0] <= b.length <= STOP[1]], [m for m in context if m.class_id != ZONE],
                   across=True)
-    arrows = _near([_marking(arrow_class(p, cell), [p], 1.0) for p in by_kind["arrow"]],
-                   context + stops)
+    arrows = [_marking(arrow_class(p, cell), [p], 1.0) for p in by_kind["arrow"]]
+    arrows = _near([m for m in arrows if m.class_id != STRAIGHT
+                    or _clear_of(m.parts[0], by_kind["line"])], context + stops)
     texts = [_marking(class_id("speed_limit_text"), g, 1.0)
              for g in _members(by_kind["text"], text_rows)]
     return context + stops + arrows + texts
@@ -80,6 +88,15 @@ def _near(markings, context, across=False):
     return [m for m in markings if any(supported(p) for p in m.parts)]
 
 
+def _clear_of(p, lines):
+    """True unless a line runs along straight arrow `p` closer than CLEARANCE (an arrow
+    stands mid-lane; a kerb strip with a blob stuck on lies beside the edge line). A turn
+    arrow's branch may reach out nearer a line."""
+    rect = _rect(p)
+    return not any(angle_diff(p.angle, q.angle) < ANGLE_TOL and
+                   rect.distance(_rect(q)) < CLEARANCE for q in lines)
+
+
 def _runs_into(q, p):
     """True if `q` lies across `p` and its axis, carried on, passes through `p`."""
     if angle_diff(p.angle, q.angle) < ACROSS:
@@ -100,34 +117,57 @@ def _members(items, grouping):
     return [[items[i] for i in g] for g in grouping(items)]
 
 
-def _lines(lines):
+def _lines(lines, ends_bare):
     """Continuous lines, double lines and dashes: by pairing, colour, and the chain of
     collinear pieces each line belongs to (occlusions cut a continuous line into pieces of
-    any length; a lane line's dashes are of one length)."""
+    any length; a lane line's dashes are of one length and end on bare road)."""
     names = [_line_name(p) for p in lines]
     for i, j in double_lines(lines):
         names[i] = names[j] = "directional_restriction_line"
     for chain in line_chains(lines, CHAIN_GAP):
-        free = [i for i in chain if names[i] is None]
-        for i, name in zip(free, _chain_names([lines[i] for i in free])):
-            names[i] = name
+        free = [lines[i] for i in chain if names[i] is None]
+        name = _chain_name(free, [ends_bare(p) for p in free])
+        for i in chain:
+            names[i] = names[i] or name
     return [_marking(class_id(n), [p], p.fill) for n, p in zip(names, lines) if n]
 
 
-def _chain_names(pieces):
-    """Names of a chain's white pieces: a continuous edge line (a long piece, or pieces of
-    unequal lengths), a dash line (one dash, or dashes of one length), or nothing (crumbs)."""
+def _chain_name(pieces, bare_ends):
+    """Name of a chain's white pieces: a continuous edge line (a long piece, pieces of unequal
+    lengths, or several cut off by what hides them), a dash line (one dash, or dashes of one
+    length), or nothing (crumbs)."""
     lengths = np.array([p.length for p in pieces])
-    whole = lengths[lengths >= DASH_MIN]
+    whole = lengths[(lengths >= DASH_MIN) & np.array(bare_ends, bool)]
+    if len(lengths) == 0 or lengths.max() < DASH_MIN:
+        return None
+    if lengths.max() >= LONG_LINE:
+        return "edge_line"
     if len(whole) == 0:
-        name = None
-    elif whole.max() >= LONG_LINE:
-        name = "edge_line"
-    elif len(whole) == 1 or whole.std() <= DASH_SPREAD * whole.mean():
-        name = "dashed_lane"
-    else:
-        name = "edge_line"
-    return [name] * len(pieces)
+        # no dash seen whole: one piece may be a dash under a car, several a hidden line
+        return "dashed_lane" if (lengths >= DASH_MIN).sum() == 1 else "edge_line"
+    if len(whole) == 1 or whole.std() <= DASH_SPREAD * whole.mean():
+        return "dashed_lane"
+    return "edge_line"
+
+
+def _ends_bare(p, bare, cell):
+    """True if the road beyond both ends of line `p` is seen bare (no raster: True)."""
+    if bare is None:
+        return True
+    return all(_bare_share(bare, cell, np.asarray(p.centre) + sign * p.length / 2 * p.axis,
+                           sign * p.axis) >= BARE_END for sign in (1, -1))
+
+
+def _bare_share(bare, cell, start, direction):
+    """Share of the END_LOOK stretch from `start` along `direction` seen as bare road."""
+    steps = np.arange(END_LOOK[0], END_LOOK[1], min(cell))
+    xy = np.asarray(start) + np.outer(steps, direction)
+    cols = np.floor(xy[:, 0] / cell[0]).astype(int)
+    rows = np.floor(-xy[:, 1] / cell[1]).astype(int)
+    inside = (rows >= 0) & (rows < bare.shape[0]) & (cols >= 0) & (cols < bare.shape[1])
+    seen = np.zeros(len(steps), bool)
+    seen[inside] = bare[rows[inside], cols[inside]]
+    return float(seen.mean())
 
 
 def _line_name(p):

@@ -14,7 +14,7 @@ from ..classes import class_id
 BAR_STROKE = 0.28    # m: bars (stop lines, crossing stripes) are wider than lines
 THICK_SHARE = 0.05   # lines and outlines have (almost) no pixel in a thick stroke
 BIG_HOLE = 1.5       # m²: a hole this big makes an outline box (a waiting zone)
-ARROW_HOLE = 0.1     # m²: an arrow has no hole bigger than this (worn paint aside)
+ARROW_HOLE = 0.2     # m²: an arrow has no hole bigger than this (a branch's barb closes one)
 SIDE_DRAWN = 0.5     # share of a side's length an outline box draws
 RIM = 0.3            # m: an outline's pixels lie this close to its rectangle's edges
 TURN_REACH = 0.8     # m off the shaft: farther than a straight head reaches (0.45 m)
@@ -23,9 +23,13 @@ BRANCH = 0.3         # m²: the least paint a turn branch holds
 HEAD_REACH = 1.6     # m: how far back from the tip a head reaches
 HEAD_RATIO = 1.6     # a head is at least this many times as wide as the shaft
 HEAD_MARGIN = 0.3    # m, and this much wider
+BARB = 0.1           # m: each barb of a head reaches this far beyond the shaft's edge
 SHAFT_MAX = 0.5      # m: an arrow's tail is a single shaft, no wider than this
 CENTRAL_TIP = 0.4    # m: the tip of a straight head lies this close to the shaft
 SHAFT_TILT = math.radians(30)   # a turn branch tilts the rectangle this far off the shaft
+SLICE = 0.1          # m: slices across the axis in which an arrow's width is measured
+SHAFT_FITS = 2       # fits of the shaft's direction, each on the last one's tail third
+IN_SHAFT = 0.7       # share of an arrow's tail third inside its shaft
 
 
 def kind(part, cell):
@@ -80,14 +84,17 @@ def arrow_class(part, cell):
     pts = part.points(cell)
     axis, centre = part.axis, np.asarray(part.centre)
     u, v = _frame(pts, centre, axis)
-    if _end_spread(u, v, tip=False) > _end_spread(u, v, tip=True):
+    if not _head_at_tip(u, cell):
         axis = -axis                     # the head (the wide end) must lie at +u
         u, v = -u, -v
-    axis, v0, spread = _shaft(pts, centre, axis, u)
+    axis, v0, spread = _shaft(pts, centre, axis, u, cell)
     if spread > SHAFT_MAX:
         return None
     u, v = _frame(pts, centre, axis)
     v = v - v0
+    tail = u <= u.min() + (u.max() - u.min()) / 3
+    if (np.abs(v[tail]) <= spread / 2 + 2 * cell[0]).mean() < IN_SHAFT:
+        return None                      # no single shaft: lines or a kerb glued on
     px = cell[0] * cell[1]
     head = u > 0
     left = v[head].max(initial=0.0) > TURN_REACH and (head & (v > NEAR_AXIS)).sum() * px >= BRANCH
@@ -105,7 +112,9 @@ def arrow_class(part, cell):
 
 
 def _central_head(u, v, shaft):
-    """A head on the axis: a triangle, wide at its base behind the tip, narrow at the tip."""
+    """A head on the axis: a triangle, wide at its base behind the tip, narrow at the tip,
+    its barbs reaching out on both sides of the shaft (a blob hanging off one side of a kerb
+    strip is no head)."""
     near = np.abs(v) <= NEAR_AXIS
     tip = u.max()
     base = v[near & (u < tip - 0.4) & (u >= tip - HEAD_REACH)]
@@ -114,6 +123,7 @@ def _central_head(u, v, shaft):
         return False
     widest = float(np.ptp(base))
     return (widest >= max(HEAD_RATIO * shaft, shaft + HEAD_MARGIN)
+            and min(base.max(), -base.min()) >= shaft / 2 + BARB
             and float(np.ptp(point)) <= 0.6 * widest
             and abs(float(np.median(point))) < CENTRAL_TIP)
 
@@ -124,23 +134,55 @@ def _frame(pts, centre, axis):
     return d @ axis, d @ normal
 
 
-def _end_spread(u, v, tip):
-    """Spread across the axis of the last (tip) or first quarter of the part."""
-    span = u.max() - u.min()
-    sel = u >= u.max() - span / 4 if tip else u <= u.min() + span / 4
-    return float(np.ptp(v[sel])) if sel.any() else 0.0
+def _head_at_tip(u, cell):
+    """True if the widest slice across the axis in the third at +u is wider than any in the
+    third at −u (a turn branch's head lies in the middle third).
+
+    A slice's width is its paint area over its length, so a few stray pixels stuck to the
+    tail (a car's lights, a sun fleck) barely widen it, as they would its extent across."""
+    widths = np.bincount(_slices(u)) * (cell[0] * cell[1]) / SLICE
+    third = max(1, len(widths) // 3)
+    return widths[-third:].max() >= widths[:third].max()
 
 
-def _shaft(pts, centre, axis, u):
-    """The shaft's direction, its offset across `axis` and its width, from the tail third."""
-    tail = pts[u <= u.min() + (u.max() - u.min()) / 3]
-    if len(tail) >= 10:
-        vx, vy, _, _ = cv2.fitLine(tail.astype(np.float32), cv2.DIST_HUBER, 0, 0.01, 0.01)
-        fitted = np.array([float(vx[0]), float(vy[0])])
-        if fitted @ axis < 0:
-            fitted = -fitted
-        if fitted @ axis > math.cos(SHAFT_TILT):
-            axis = fitted
-    _, v = _frame(tail, centre, axis)
-    lo, mid, hi = np.percentile(v, [2, 50, 98])
-    return axis, float(mid), float(hi - lo)
+def _shaft(pts, centre, axis, u, cell):
+    """The shaft's direction, its offset across `axis` and its width, from the tail third.
+
+    A turn branch tilts the part's rectangle off the shaft, and a spur, a ragged edge or a
+    car's rim glued on bends one of the shaft's edges: the direction is that of the
+    straighter of its two edges (each fitted robustly to the extreme pixels of the tail
+    third's slices), refitted on the tail third along it. The width is that of the median
+    slice (its paint area over its length, which a spur in a few slices does not change)."""
+    for _ in range(SHAFT_FITS):
+        tail = pts[u <= u.min() + (u.max() - u.min()) / 3]
+        tu, tv = _frame(tail, centre, axis)
+        slices = _slices(tu)
+        keys = np.unique(slices)[1:-1]            # the end slices are cut short
+        if len(keys) < 4:
+            break
+        t = _straighter_edge([tu[slices == k].mean() for k in keys],
+                             [tv[slices == k] for k in keys])
+        axis = math.cos(t) * axis + math.sin(t) * np.array([-axis[1], axis[0]])
+        u, _ = _frame(pts, centre, axis)
+    tu, tv = _frame(pts[u <= u.min() + (u.max() - u.min()) / 3], centre, axis)
+    counts = np.bincount(_slices(tu))
+    width = float(np.median(counts[counts > 0])) * cell[0] * cell[1] / SLICE
+    return axis, float(np.median(tv)), width
+
+
+def _slices(u):
+    """Index of the SLICE-long slice along the axis each position `u` falls in."""
+    return np.floor((u - u.min()) / SLICE).astype(int)
+
+
+def _straighter_edge(us, vs):
+    """Angle (rad, off the frame's axis) of the straighter of a strip's two edges, given the
+    slices' positions along the axis and their pixels' positions across it."""
+    best = None
+    for edge in ([v.min() for v in vs], [v.max() for v in vs]):
+        line = np.column_stack([us, edge]).astype(np.float32)
+        vx, vy, x0, y0 = cv2.fitLine(line, cv2.DIST_HUBER, 0, 0.01, 0.01).ravel()
+        off = np.abs((line[:, 1] - y0) * vx - (line[:, 0] - x0) * vy)
+        if best is None or np.median(off) < best[0]:
+            best = (np.median(off), math.atan2(vy * np.sign(vx), abs(vx)))
+    return best[1] if abs(best[1]) < SHAFT_TILT else 0.0

@@ -135,8 +135,8 @@ def _shade(planes, shade):
 def test_sun_flecks_are_no_paint_but_paint_in_and_beside_shade_is():
     """A neutral fleck of sun in a shadow passes the top-hat like paint; its tint, warmer
     than the shaded road around it (not the sunlit road farther off), tells it apart. A
-    line crossing the shadow stays paint in it and in the sun (half a metre from its hard
-    edges)."""
+    line crossing the shadow stays paint in it and in the sun, right up to its hard edges
+    (warm against the shade too, but brighter than any sunlit road)."""
     rng = np.random.default_rng(1)
     planes, shade = _shaded_road()
     planes[:, 200:206, 20:280] = np.array([230.0, 230.0, 226.0])[:, None, None]
@@ -148,13 +148,13 @@ def test_sun_flecks_are_no_paint_but_paint_in_and_beside_shade_is():
     valid = np.ones((300, 300), bool)
     hue = paint_hue(planes)
     reach = int(round(FLECK_REACH / 0.02))
-    mask, _ = paint_mask(planes, valid, 0.02, lambda road: not_paint(planes, hue, reach, road),
+    mask, _, _ = paint_mask(planes, valid, 0.02, lambda road: not_paint(planes, hue, reach, road),
                          open_edges=True)
     assert mask[fleck].mean() < 0.1
     line = np.zeros((300, 300), bool)
     line[201:205, 30:270] = True
     assert mask[line & shade].mean() > 0.9
-    assert mask[201:205, 30:75].mean() > 0.95 and mask[201:205, 185:270].mean() > 0.95
+    assert mask[201:205, 30:100].mean() > 0.95 and mask[201:205, 160:270].mean() > 0.95
 
 
 def test_a_strip_along_the_raster_edge_is_its_own_background():

@@ -1,0 +1,86 @@
+"""Stage 2, classical method: the shape and naming rules on drawn paint masks (2 cm cells),
+for the cases occlusions make: stray pixels stuck to an arrow's tail, a blob hanging off a
+kerb strip, a line cut into even pieces by what hides it."""
+import cv2
+import numpy as np
+
+from semantic_registration.core.classes import class_id
+from semantic_registration.core.segment.parts import find_parts
+from semantic_registration.core.segment.rules import classify
+from semantic_registration.core.segment.shapes import arrow_class, kind
+
+CELL = (0.02, 0.02)
+
+
+def _px(metres):
+    return int(round(metres / CELL[0]))
+
+
+def _parts(mask):
+    logb = np.where(mask, np.log(200.0), np.log(50.0)).astype(np.float32)
+    return find_parts(mask, logb, np.zeros(mask.shape, np.uint8), CELL, 0.02)
+
+
+def _arrow(mask, x0, y, length=5.0, shaft=0.3, head=(1.5, 0.9)):
+    """A straight arrow pointing east: shaft from x0, head at the far end (metres)."""
+    x1 = x0 + length - head[0]
+    cv2.rectangle(mask, (_px(x0), _px(y - shaft / 2)), (_px(x1), _px(y + shaft / 2)), 1, -1)
+    tri = np.array([(_px(x1), _px(y - head[1] / 2)), (_px(x1), _px(y + head[1] / 2)),
+                    (_px(x0 + length), _px(y))], np.int32)
+    cv2.fillPoly(mask, [tri], 1)
+
+
+def test_an_arrow_with_a_car_s_lights_stuck_to_its_tail_keeps_its_head():
+    """A car's rim and lamps glued to the tail stretch it across more than the last quarter
+    of the head is wide: the head is still told by its paint area per slice, not by the
+    extent across."""
+    mask = np.zeros((_px(3), _px(7)), np.uint8)
+    _arrow(mask, 1.0, 1.5, length=3.6)      # the rest of its shaft under the car
+    cv2.line(mask, (_px(1.02), _px(1.2)), (_px(1.02), _px(1.8)), 1, 2)
+    for dy in (-0.3, 0.3):
+        cv2.circle(mask, (_px(1.04), _px(1.5 + dy)), _px(0.04), 1, -1)
+    (part,) = _parts(mask.astype(bool))
+    assert kind(part, CELL) == "arrow"
+    assert arrow_class(part, CELL) == class_id("straight_arrow")
+
+
+def test_a_blob_hanging_off_one_side_of_a_kerb_strip_is_no_arrow():
+    """A head's barbs reach out on both sides of its shaft; a kerb strip with a blob of
+    pavement under one end has its 'barb' on one side only."""
+    mask = np.zeros((_px(3), _px(7)), np.uint8)
+    cv2.rectangle(mask, (_px(1.0), _px(1.3)), (_px(5.4), _px(1.55)), 1, -1)
+    blob = np.array([(_px(3.8), _px(1.55)), (_px(5.4), _px(1.55)), (_px(4.2), _px(2.15))],
+                    np.int32)
+    cv2.fillPoly(mask, [blob], 1)
+    (part,) = _parts(mask.astype(bool))
+    assert kind(part, CELL) != "arrow"
+    # the same strip with the head drawn on both sides is one
+    both = np.zeros_like(mask)
+    _arrow(both, 1.0, 1.5, length=4.4, shaft=0.35)
+    (arrow,) = _parts(both.astype(bool))
+    assert kind(arrow, CELL) == "arrow"
+
+
+def _even_pieces():
+    """Three 4 m pieces of a 0.15 m line on one axis, 4.5 m apart, and the gaps' pixels."""
+    mask = np.zeros((_px(2), _px(25)), np.uint8)
+    gaps = np.zeros_like(mask, bool)
+    for k in range(3):
+        x0 = 1.0 + k * 8.5
+        cv2.rectangle(mask, (_px(x0), _px(0.93)), (_px(x0 + 4.0), _px(1.07)), 1, -1)
+        gaps[:, _px(x0 - 4.5):_px(x0)] = True
+    gaps[:, _px(21.0):] = True
+    return mask.astype(bool), gaps
+
+
+def test_even_pieces_are_dashes_on_bare_road_and_a_hidden_line_between_crowns():
+    """The same three even pieces: dashes of a lane line when the road past their ends is
+    seen bare, an edge line cut by crowns when what lies past their ends is hidden."""
+    mask, gaps = _even_pieces()
+    parts = _parts(mask)
+    assert len(parts) == 3
+    dashes = classify(parts, CELL, bare=~mask)
+    assert {m.class_id for m in dashes} == {class_id("dashed_lane")}
+    hidden = classify(parts, CELL, bare=~mask & ~gaps)
+    assert {m.class_id for m in hidden} == {class_id("edge_line")}
+    assert len(hidden) == len(dashes) == 3
