@@ -2,7 +2,7 @@
 background false positives, time per megapixel of both methods, and a 10 000 × 10 000 px run
 with its peak memory.
 
-    .venv/bin/python bench/bench_segment.py [--seeds 0,1,2] [--cache DIR] [--big 10000]
+    .venv/bin/python bench/bench_segment.py [--seeds 0,1,2,3,4] [--cache DIR] [--big 10000]
 
 Scenes: SceneParams(seed, length=80, cell=0.02, density=1500), cached under --cache; the
 intensity raster is the scene's point cloud through rasterize_pointcloud on the ortho's grid.
@@ -67,7 +67,7 @@ def main():
 
 def _args():
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    parser.add_argument("--seeds", default="0,1,2",
+    parser.add_argument("--seeds", default="0,1,2,3,4",
                         type=lambda s: [int(v) for v in s.split(",")])
     parser.add_argument("--cache", default=CACHE, help="folder for scenes and outputs")
     parser.add_argument("--big", type=int, default=10000,

@@ -45,6 +45,8 @@ from .shapes import BAR_STROKE, BIG_HOLE, kind
 HALO_M = 8.0             # m of context around a window's core: the largest marking fits
 MIN_AREA = 0.02          # m²: smaller specks are noise
 MIN_CONTRAST = 0.3       # log ratio to the surround below which a white part is not paint
+ARROW_CONTRAST = 0.6     # share of that an arrow needs: its shape is evidence enough (worn
+                         # paint in the sun, beside sunlit asphalt)
 MIXED = (0.15, 0.85)     # chromatic share of a part made of coloured and white paint
 SMALL_HOLE = 0.05        # m²: worn patches inside a marking smaller than this are filled
 SPLIT_WIDTH = 0.32       # m: opening diameter separating wide bars from thin lines
@@ -84,7 +86,8 @@ class ClassicalSegmenter:
         for p in find_parts(mask, logb, hue, cell, MIN_AREA):
             parts += _decompose(p, logb, hue, cell)
         least = MIN_CONTRAST * contrast_scale(min(cell))
-        parts = [p for p in parts if p.contrast >= least or p.colour != "white"]
+        parts = [p for p in parts if p.colour != "white" or p.contrast >= least
+                 or (p.contrast >= ARROW_CONTRAST * least and kind(p, cell) == "arrow")]
         markings = classify(parts, cell, bare)
         for m in markings:
             for p in m.parts:

@@ -58,7 +58,12 @@ def classify(parts, cell, bare=None):
     stops = _near([_marking(class_id("stop_line"), [b], b.fill) for b in bars
                    if STOP[0] <= b.length <= STOP[1]], [m for m in context if m.class_id != ZONE],
                   across=True)
-    arrows = [_marking(arrow_class(p, cell), [p], 1.0) for p in by_kind["arrow"]]
+    # an arrow stands in a lane: not inside a crossing (a stripe's broken end), nor hugging
+    # a line (a kerb strip with a blob stuck on)
+    inside = shapely.MultiPolygon([_rect(b) for m in crossings for b in m.parts]).convex_hull \
+        if crossings else None
+    arrows = [_marking(arrow_class(p, cell), [p], 1.0) for p in by_kind["arrow"]
+              if inside is None or not inside.contains(shapely.Point(p.centre))]
     arrows = _near([m for m in arrows if m.class_id != STRAIGHT
                     or _clear_of(m.parts[0], by_kind["line"])], context + stops)
     texts = [_marking(class_id("speed_limit_text"), g, 1.0)

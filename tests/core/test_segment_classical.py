@@ -170,3 +170,23 @@ def test_a_strip_along_the_raster_edge_is_its_own_background():
     assert closed[:, 185:].mean() > 0.6
     assert np.abs(opened[:, 185:]).max() < 0.05
     assert np.abs(opened[:, :170] - closed[:, :170]).max() < 1e-6   # inside: as before
+
+
+def test_a_worn_arrow_along_a_shadow_edge_is_kept_by_its_shape():
+    """A worn arrow whose lower half lies in shade: against the sunlit road beside it the
+    paint is only 1.3 times as bright, under the contrast a white part needs, but its shape
+    is an arrow's (with a lane line for context) and it is kept."""
+    from semantic_registration.core.segment.classical import ClassicalSegmenter
+
+    size = (250, 450)                                    # 5 × 9 m at 2 cm
+    planes = np.full((3,) + size, 100.0, np.float32)
+    planes[:, 125:, :] = 60.0                            # the shade's edge along the arrow
+    paint = np.zeros(size, np.uint8)
+    shaft, head = [(50, 118), (315, 132)], [(315, 102), (315, 148), (400, 125)]
+    cv2.rectangle(paint, *shaft, 1, -1)
+    cv2.fillPoly(paint, [np.array(head, np.int32)], 1)
+    planes[:, paint > 0] = 130.0
+    planes[:, 40:48, 20:430] = 200.0                     # the lane line, 1.5 m off
+    planes += np.random.default_rng(3).normal(0, 1.0, planes.shape).astype(np.float32)
+    classes, _, _ = ClassicalSegmenter((0.02, 0.02))(planes, np.ones(size, bool))
+    assert (classes[paint > 0] == class_id("straight_arrow")).mean() > 0.9

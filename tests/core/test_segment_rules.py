@@ -1,6 +1,8 @@
 """Stage 2, classical method: the shape and naming rules on drawn paint masks (2 cm cells),
 for the cases occlusions make: stray pixels stuck to an arrow's tail, a blob hanging off a
 kerb strip, a line cut into even pieces by what hides it."""
+from pathlib import Path
+
 import cv2
 import numpy as np
 
@@ -10,6 +12,7 @@ from semantic_registration.core.segment.rules import classify
 from semantic_registration.core.segment.shapes import arrow_class, kind
 
 CELL = (0.02, 0.02)
+DATA = Path(__file__).parent.parent / "data"
 
 
 def _px(metres):
@@ -84,3 +87,45 @@ def test_even_pieces_are_dashes_on_bare_road_and_a_hidden_line_between_crowns():
     hidden = classify(parts, CELL, bare=~mask & ~gaps)
     assert {m.class_id for m in hidden} == {class_id("edge_line")}
     assert len(hidden) == len(dashes) == 3
+
+
+def test_an_arrow_tied_to_a_kerb_line_by_a_pole_is_not_one_arrow():
+    """A paint part the bench met (seed 1's ortho, tests/data/arrow_tied_to_kerb.png): a
+    straight+right arrow whose branch is under a crown, tied by a pole's foot and its shadow
+    to the kerb line. Its rectangle leans 34° off the shaft and its tail third is mostly kerb
+    and pole, no single shaft: not one arrow (the decomposition then splits it)."""
+    mask = cv2.imread(str(DATA / "arrow_tied_to_kerb.png"), cv2.IMREAD_GRAYSCALE) > 0
+    (part,) = _parts(mask)
+    assert kind(part, CELL) != "arrow"
+
+
+def test_a_straight_arrow_hugging_a_line_is_a_kerb_not_an_arrow():
+    """An arrow stands mid-lane: one whose side lies within CLEARANCE of a line running along
+    it is a kerb strip with a blob stuck on; the same arrow a metre off the line is kept."""
+    names = {}
+    for gap in (0.15, 1.0):
+        mask = np.zeros((_px(4), _px(12)), np.uint8)
+        cv2.rectangle(mask, (_px(0.5), _px(1.0)), (_px(11.5), _px(1.12)), 1, -1)
+        _arrow(mask, 3.0, 1.12 + gap + 0.45)
+        markings = classify(_parts(mask.astype(bool)), CELL)
+        names[gap] = sorted(m.class_id for m in markings)
+    assert names[1.0] == [class_id("straight_arrow"), class_id("edge_line")]
+    assert names[0.15] == [class_id("edge_line")]
+
+
+def test_an_arrow_inside_a_crossing_is_a_broken_stripe():
+    """Nothing arrow-shaped stands inside a pedestrian crossing: what looks like one there is
+    a stripe broken at the edge of the data. Beside the crossing the same shape is kept."""
+    names = {}
+    for x in (6.0, 13.0):
+        mask = np.zeros((_px(7), _px(15)), np.uint8)
+        for k in range(5):
+            cv2.rectangle(mask, (_px(1.0 + 2.0 * k), _px(1.0)), (_px(1.5 + 2.0 * k), _px(5.0)),
+                          1, -1)
+        # an arrow pointing south, between two stripes or beside the crossing
+        cv2.rectangle(mask, (_px(x - 0.15), _px(0.8)), (_px(x + 0.15), _px(4.3)), 1, -1)
+        head = [(_px(x - 0.45), _px(4.3)), (_px(x + 0.45), _px(4.3)), (_px(x), _px(5.8))]
+        cv2.fillPoly(mask, [np.array(head, np.int32)], 1)
+        names[x] = sorted(m.class_id for m in classify(_parts(mask.astype(bool)), CELL))
+    assert names[13.0] == [class_id("straight_arrow"), class_id("pedestrian_crossing")]
+    assert names[6.0] == [class_id("pedestrian_crossing")]
