@@ -57,6 +57,10 @@ INTENSITY_EDGE = 0.75    # edge level in intensity rasters (see ClassicalSegment
 EDGE_BAND = 2            # px either side of the detected edge that refinement may move
 BOX_DEPTH = 0.5          # m: the inside of a box reaches this far from its outline
 FLECK_REACH = 0.5        # m: the road around a pixel whose tint tells a sun fleck
+BODY_WIDTH = 0.8         # m: brighter than sunlit road and this wide is a body, no paint
+BODY_RIM = 0.1           # m around a body that its rim takes
+JOIN_GAP = 0.1           # m: pieces of an arrow a shadow's edge broke apart are this close
+JOINABLE = (None, "bar", "line")   # kinds of part an arrow may be broken into
 
 
 class ClassicalSegmenter:
@@ -77,13 +81,15 @@ class ClassicalSegmenter:
         cell = self.cell
         hue = paint_hue(planes)
         reach = int(round(FLECK_REACH / min(cell)))
+        body = (int(round(BODY_WIDTH / min(cell))) | 1, max(1, int(round(BODY_RIM / min(cell)))))
         mask, contrast, bare = paint_mask(planes, valid, min(cell),
-                                          lambda road: not_paint(planes, hue, reach, road),
+                                          lambda road: not_paint(planes, hue, reach, road, body),
                                           self.open_edges)
         mask = _fill_small_holes(mask, SMALL_HOLE / (cell[0] * cell[1]))
         logb = np.where(valid, np.log(np.maximum(brightness(planes), 1.0)), np.nan)
         parts = []
-        for p in find_parts(mask, logb, hue, cell, MIN_AREA):
+        for p in _join_arrows(find_parts(mask, logb, hue, cell, MIN_AREA), mask.shape, logb,
+                              hue, cell):
             parts += _decompose(p, logb, hue, cell)
         least = MIN_CONTRAST * contrast_scale(min(cell))
         parts = [p for p in parts if p.colour != "white" or p.contrast >= least
@@ -116,6 +122,50 @@ def _decompose(part, logb, hue, cell, depth=5):
         if crop.sum() * cell[0] * cell[1] >= MIN_AREA:
             out += _decompose(measure(crop, box, logb, hue, cell), logb, hue, cell, depth - 1)
     return out
+
+
+def _join_arrows(parts, shape, logb, hue, cell):
+    """Two parts that are no arrow (nor a zone or a square, text) and lie within JOIN_GAP of
+    each other, joined where together they make one: a shadow's edge across an arrow can
+    break off its head, leaving a bar (the shaft) and a triangle."""
+    loose = sorted((i for i, p in enumerate(parts) if kind(p, cell) in JOINABLE),
+                   key=lambda i: -parts[i].area)
+    canvas = np.zeros(shape, np.int32)
+    for i in loose:
+        c0, r0, w, h = parts[i].box
+        canvas[r0:r0 + h, c0:c0 + w][parts[i].mask] = i + 1
+    gap = max(1, int(round(JOIN_GAP / min(cell))))
+    used, joined = set(), []
+    for i in loose:
+        if i in used:
+            continue
+        c0, r0, w, h = parts[i].box
+        a0, b0 = max(0, r0 - gap), max(0, c0 - gap)
+        local = np.zeros((min(shape[0], r0 + h + gap) - a0, min(shape[1], c0 + w + gap) - b0),
+                         np.uint8)
+        local[r0 - a0:r0 - a0 + h, c0 - b0:c0 - b0 + w] = parts[i].mask
+        reach = cv2.dilate(local, np.ones((2 * gap + 1,) * 2, np.uint8)) > 0
+        for j in np.unique(canvas[a0:a0 + local.shape[0], b0:b0 + local.shape[1]][reach]) - 1:
+            if j < 0 or j == i or j in used:
+                continue
+            whole = _union(parts[i], parts[j], logb, hue, cell)
+            if kind(whole, cell) == "arrow":
+                joined.append(whole)
+                used.update((i, j))
+                break
+    return [p for i, p in enumerate(parts) if i not in used] + joined
+
+
+def _union(a, b, logb, hue, cell):
+    """The Part made of parts `a` and `b`."""
+    c0, r0 = min(a.box[0], b.box[0]), min(a.box[1], b.box[1])
+    c1 = max(a.box[0] + a.box[2], b.box[0] + b.box[2])
+    r1 = max(a.box[1] + a.box[3], b.box[1] + b.box[3])
+    crop = np.zeros((r1 - r0, c1 - c0), bool)
+    for p in (a, b):
+        crop[p.box[1] - r0:p.box[1] - r0 + p.box[3], p.box[0] - c0:p.box[0] - c0 + p.box[2]] |= \
+            p.mask
+    return measure(crop, (c0, r0, c1 - c0, r1 - r0), logb, hue, cell)
 
 
 def _split_colours(part, hue):

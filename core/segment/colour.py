@@ -8,6 +8,11 @@ and paint in the shade is not. "Around" is the road surface only (pixels the cal
 brighter than their background) within half a metre, so neither the fleck itself nor sunlit
 ground farther off dilutes the shade's tint. Sunlit paint beside a shadow is warm too, but a
 fleck is at most as bright as sunlit road, and paint is brighter.
+
+White cars are brighter than sunlit road too, and their rims and roof bars pass the top-hat
+like paint, gluing a car to the arrow it stands on. Nothing painted is wider than half a
+metre, so what stays brighter than sunlit road through an opening wider than that is a body
+(a car, a light roof or pavement), and its white pixels and those at its rim are no paint.
 """
 import cv2
 import numpy as np
@@ -20,6 +25,7 @@ MIN_ROAD = 0.05         # share of road pixels in reach below which a tint is no
 SUNLIT = 90              # percentile of the road's brightness taken as sunlit road
 FLECK_MARGIN = 0.1       # log brightness over sunlit road that no fleck reaches
 PERCENTILE_STEP = 7      # every 7th road pixel is plenty for that percentile
+BODY_BRIGHTER = 0.22     # log brightness over sunlit road of a white body
 YELLOW, RED = 2, 3
 
 
@@ -35,10 +41,11 @@ def paint_hue(planes):
     return hue
 
 
-def not_paint(planes, hue, reach, road):
-    """Pixels of an ortho that cannot be paint: green or blue ones, and sun flecks (grey
-    pixels warmer than the `road` pixels within `reach` px and no brighter than sunlit road).
-    All False for a single band."""
+def not_paint(planes, hue, reach, road, body=None):
+    """Pixels of an ortho that cannot be paint: green or blue ones, sun flecks (grey pixels
+    warmer than the `road` pixels within `reach` px and no brighter than sunlit road), and,
+    given `body` = (width, rim) in px, white bodies wider than `width` with `rim` px around
+    them. All False for a single band."""
     if planes.shape[0] < 3:
         return np.zeros(planes.shape[1:], bool)
     r, g, b = planes[:3]
@@ -52,7 +59,18 @@ def not_paint(planes, hue, reach, road):
     around = cv2.blur(np.where(road, tint, np.float32(0)), size) / np.maximum(weight, 1e-6)
     around[weight < MIN_ROAD] = tint[weight < MIN_ROAD]    # no road in reach: no judgement
     fleck = (around - tint > WARMER) & (hue == 0)
-    if road.any():
-        sunlit = np.percentile(v[road][::PERCENTILE_STEP], SUNLIT)
-        fleck &= v <= sunlit * np.exp(FLECK_MARGIN)
-    return coloured | fleck
+    if not road.any():
+        return coloured | fleck
+    sunlit = np.percentile(v[road][::PERCENTILE_STEP], SUNLIT)
+    fleck &= v <= sunlit * np.exp(FLECK_MARGIN)
+    if body is None:
+        return coloured | fleck
+    return coloured | fleck | (_bodies(v, sunlit, *body) & (hue == 0))
+
+
+def _bodies(v, sunlit, width, rim):
+    """Pixels of bodies wider than `width` px brighter than sunlit road, and `rim` px around."""
+    square = np.ones((width, width), np.uint8)
+    wide = cv2.morphologyEx(v.astype(np.float32), cv2.MORPH_OPEN, square)
+    bright = (wide > sunlit * np.exp(BODY_BRIGHTER)).astype(np.uint8)
+    return cv2.dilate(bright, np.ones((2 * rim + 1,) * 2, np.uint8)) > 0

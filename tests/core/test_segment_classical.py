@@ -190,3 +190,44 @@ def test_a_worn_arrow_along_a_shadow_edge_is_kept_by_its_shape():
     planes += np.random.default_rng(3).normal(0, 1.0, planes.shape).astype(np.float32)
     classes, _, _ = ClassicalSegmenter((0.02, 0.02))(planes, np.ones(size, bool))
     assert (classes[paint > 0] == class_id("straight_arrow")).mean() > 0.9
+
+
+def _road_with_arrow(size=(250, 450)):
+    """5 × 9 m of sunlit road at 2 cm with a lane line 1.5 m off an arrow's axis; the
+    arrow's shaft and head masks (pointing east, 5 m long)."""
+    planes = np.full((3,) + size, 100.0, np.float32)
+    planes[:, 40:48, 20:430] = 220.0
+    shaft, head = np.zeros(size, np.uint8), np.zeros(size, np.uint8)
+    cv2.rectangle(shaft, (150, 118), (400, 132), 1, -1)
+    cv2.fillPoly(head, [np.array([(400, 102), (400, 148), (475, 125)], np.int32)], 1)
+    return planes, shaft > 0, head > 0
+
+
+def _segment(planes, seed=3):
+    from semantic_registration.core.segment.classical import ClassicalSegmenter
+
+    planes = planes + np.random.default_rng(seed).normal(0, 1.0, planes.shape).astype(np.float32)
+    return ClassicalSegmenter((0.02, 0.02))(planes, np.ones(planes.shape[1:], bool))[0]
+
+
+def test_an_arrow_broken_at_its_head_by_a_shadow_edge_is_joined():
+    """A shadow's soft edge leaves a gap of a few pixels between shaft and head: a bar and a
+    triangle, no arrow each, one arrow together."""
+    planes, shaft, head = _road_with_arrow((250, 500))
+    planes[:, shaft | head] = 220.0
+    planes[:, :, 397:401] = 100.0                        # the gap, 8 cm
+    classes = _segment(planes)
+    assert (classes[shaft | head] == class_id("straight_arrow")).mean() > 0.9
+
+
+def test_a_white_car_at_an_arrow_s_tail_is_no_part_of_it():
+    """A white car parked on an arrow's tail: its roof and bonnet are too wide to be paint,
+    the strips between its windows pass the top-hat; cut off, the arrow keeps its class."""
+    planes, shaft, head = _road_with_arrow((250, 500))
+    planes[:, shaft | head] = 220.0
+    planes[:, 80:170, 0:152] = 235.0                     # the car, 1.8 m wide, its bonnet 1 m
+    planes[:, 90:160, 0:10] = 40.0                       # rear window
+    planes[:, 90:160, 90:102] = 40.0                     # windscreen
+    classes = _segment(planes)
+    assert (classes[(shaft & (np.arange(500) > 165)) | head]
+            == class_id("straight_arrow")).mean() > 0.9
