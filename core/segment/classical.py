@@ -2,34 +2,38 @@
 
 Per window: (1) paint = thin strokes brighter than the road around them: a white top-hat of
 log brightness (extract.py; robust to shadows, uneven light and intensity falloff), minus
-pixels whose colour rules paint out (colour.py: green, blue, and sun flecks or sunlit bays
-warmer than the shaded road within FLECK_REACH); (2) its
-connected parts are measured in metres (parts.py: minimum-area rectangle, fill, stroke width,
-holes, contrast against both sides, paint colour); (3) a part that fits no marking shape is
-split — by paint colour, around a box-shaped hole, by stroke width, along a straight run —
-and measured again; (4) rules name parts and groups of parts (shapes.py, groups.py,
-rules.py); (5) each kept part's edge is moved to its half-contrast level.
+pixels whose colour rules paint out (colour.py: green, blue, sun flecks or sunlit bays
+warmer than the shaded road within FLECK_REACH, and white bodies wider than any paint);
+(2) its connected parts are measured in metres (parts.py: minimum-area rectangle, fill,
+stroke width, holes, contrast against both sides, paint colour), and two within JOIN_GAP
+that together make an arrow are joined (a soft shadow edge breaks heads off); (3) a part
+that fits no marking shape is split — by paint colour, around a box-shaped hole, by stroke
+width, along a straight run — and measured again; (4) rules name parts and groups of parts
+(shapes.py, groups.py, rules.py); (5) each kept part's edge is moved to its half-contrast
+level.
 
-How well it separates the 13 classes, measured by bench/bench_segment.py (IoU on three
+How well it separates the 13 classes, measured by bench/bench_segment.py (IoU on five
 synthetic 80 m scenes at 2 cm, on the ground each sensor sees; ortho / MLS intensity):
-  pedestrian crossing 0.96 / 0.85, bicycle crossing 0.97 / 0.82, stop line 0.94 / 0.88,
-  straight arrow 0.77 / 0.59 (2.3 m² seen), straight+left 0.68 / 0.93, straight+right
-  0.86 / 0.83, left+right 0.98 / (not seen), dashed lane 0.66 / 0.78, waiting zone
-  0.88 / 0.58, directional restriction (double) line 0.96 / 0.80, speed-limit text
-  0.45 / 0.23, edge line 0.68 / 0.24, no-parking line 0.09 / 0.
-Background false positives: 1.2 % (ortho: cars 0.2 %, kerbs 0.1 %, shadow edges 0.0 %, the
-rest off the road) and 2.9 % (intensity, kerbs) of the marking area, besides outlines drawn
-a pixel or two fat (0.2 % / 7.3 %).
+  pedestrian crossing 0.97 / 0.86, bicycle crossing 0.96 / 0.82, stop line 0.93 / 0.87,
+  straight arrow 0.82 / 0.84, straight+left 0.87 / 0.92, straight+right 0.84 / 0.82,
+  left+right 0.98 / (not seen), dashed lane 0.62 / 0.67, waiting zone 0.87 / 0.60,
+  directional restriction (double) line 0.91 / 0.72, speed-limit text 0.45 / 0.40,
+  edge line 0.64 / 0.16, no-parking line 0.05 / 0.
+Background false positives: 1.0 % (ortho: cars 0.5 %, the rest off the road) and 3.2 %
+(intensity, kerbs) of the marking area, besides outlines drawn a pixel or two fat (0.2 % /
+7.3 %).
 The zebra crossing of the 0.2 m IGN ortho is found; on the IGN LiDAR HD intensity at 0.2 m
 (a stripe two or three cells wide, its contrast near the noise) nothing is found yet.
-Arrows lose their class when a car hides the head or touches the shaft (a white car's
-body joins the paint), or when a crown's shadow cuts them into pieces. Edge lines are long
-and mostly hidden by crowns and cars (the truth counts what is seen of them, the pieces
-between are short). No-parking lines are told by their red paint only: an intensity raster
-has no colour, so there they come out as edge lines (the nearest class), and in the ortho
-the red line touches the kerb and, in shade, is barely brighter than the asphalt. Kerb
-edges and parked cars' sills are the intensity raster's false positives; roof parapets and
-façade bands the ortho's.
+Arrows are what occlusions hurt most: a white car on one is cut off as a body (colour.py),
+pieces a soft shadow edge broke apart are joined when together they make an arrow, and the
+arrow rules (shapes.py) resist stray pixels and spurs. Still missed: arrows whose head lies
+under a car or a crown; a turn arrow whose branch is hidden comes out as a straight arrow.
+Edge lines are long and mostly hidden by crowns and cars (the truth counts what is seen of
+them, the pieces between are short). No-parking lines are told by their red paint only: an
+intensity raster has no colour, so there they come out as edge lines (the nearest class),
+and in the ortho the red line touches the kerb and, in shade, is barely brighter than the
+asphalt. Kerb edges and parked cars' sills are the intensity raster's false positives; roof
+parapets and façade bands the ortho's.
 """
 import math
 
