@@ -129,9 +129,9 @@ def _decompose(part, logb, hue, cell, depth=5):
 
 
 def _join_arrows(parts, shape, logb, hue, cell):
-    """Two parts that are no arrow (nor a zone or a square, text) and lie within JOIN_GAP of
-    each other, joined where together they make one: a shadow's edge across an arrow can
-    break off its head, leaving a bar (the shaft) and a triangle."""
+    """Pairs of parts of a JOINABLE kind (no marking shape, a bar, a line) within JOIN_GAP of
+    each other, joined where together they make an arrow: a shadow's soft edge across an
+    arrow can break off its head, leaving a bar (the shaft) and a triangle."""
     loose = sorted((i for i, p in enumerate(parts) if kind(p, cell) in JOINABLE),
                    key=lambda i: -parts[i].area)
     canvas = np.zeros(shape, np.int32)
@@ -167,8 +167,8 @@ def _union(a, b, logb, hue, cell):
     r1 = max(a.box[1] + a.box[3], b.box[1] + b.box[3])
     crop = np.zeros((r1 - r0, c1 - c0), bool)
     for p in (a, b):
-        crop[p.box[1] - r0:p.box[1] - r0 + p.box[3], p.box[0] - c0:p.box[0] - c0 + p.box[2]] |= \
-            p.mask
+        pc, pr, pw, ph = p.box
+        crop[pr - r0:pr - r0 + ph, pc - c0:pc - c0 + pw] |= p.mask
     return measure(crop, (c0, r0, c1 - c0, r1 - r0), logb, hue, cell)
 
 
