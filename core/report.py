@@ -5,11 +5,10 @@ The plots are hand-written SVG, so the report needs no plotting library and open
 import csv
 import html
 import io
-import json
 
 import numpy as np
 
-from .atomic import write_text
+from .atomic import write_json, write_text
 
 CSV_FIELDS = ["gcp_id", "role", "origin", "src_x", "src_y", "dst_x", "dst_y", "dx", "dy", "d2",
               "loo_dx", "loo_dy"]
@@ -19,8 +18,7 @@ def write_reports(rows, summary, json_path=None, csv_path=None, html_path=None, 
                   extra=None):
     """Write whichever of the three report files is given a path."""
     if json_path:
-        write_text(json_path, json.dumps({"summary": summary, "points": rows,
-                                           **(extra or {})}, indent=2))
+        write_json(json_path, {"summary": summary, "points": rows, **(extra or {})})
     if csv_path:
         buf = io.StringIO()
         writer = csv.DictWriter(buf, CSV_FIELDS, extrasaction="ignore")

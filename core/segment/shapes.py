@@ -92,7 +92,7 @@ def arrow_class(part, cell):
         return None
     u, v = _frame(pts, centre, axis)
     v = v - v0
-    tail = u <= u.min() + (u.max() - u.min()) / 3
+    tail = _tail(u)
     if (np.abs(v[tail]) <= spread / 2 + 2 * cell[0]).mean() < IN_SHAFT:
         return None                      # no single shaft: lines or a kerb glued on
     px = cell[0] * cell[1]
@@ -154,7 +154,7 @@ def _shaft(pts, centre, axis, u, cell):
     third's slices), refitted on the tail third along it. The width is that of the median
     slice (its paint area over its length, which a spur in a few slices does not change)."""
     for _ in range(SHAFT_FITS):
-        tail = pts[u <= u.min() + (u.max() - u.min()) / 3]
+        tail = pts[_tail(u)]
         tu, tv = _frame(tail, centre, axis)
         slices = _slices(tu)
         keys = np.unique(slices)[1:-1]            # the end slices are cut short
@@ -164,10 +164,15 @@ def _shaft(pts, centre, axis, u, cell):
                              [tv[slices == k] for k in keys])
         axis = math.cos(t) * axis + math.sin(t) * np.array([-axis[1], axis[0]])
         u, _ = _frame(pts, centre, axis)
-    tu, tv = _frame(pts[u <= u.min() + (u.max() - u.min()) / 3], centre, axis)
+    tu, tv = _frame(pts[_tail(u)], centre, axis)
     counts = np.bincount(_slices(tu))
     width = float(np.median(counts[counts > 0])) * cell[0] * cell[1] / SLICE
     return axis, float(np.median(tv)), width
+
+
+def _tail(u):
+    """Mask of the positions `u` in the third of the part at −u (its tail)."""
+    return u <= u.min() + (u.max() - u.min()) / 3
 
 
 def _slices(u):
