@@ -18,18 +18,16 @@ import subprocess
 import sys
 import time
 
+from register_call import command, register_params
 from semantic_registration.core.synthetic.evaluate import run_errors
 
-HERE = os.path.dirname(os.path.abspath(__file__))
-PROCESS = os.path.join(HERE, "..", "scripts", "semreg-process")
 CACHE = "/tmp/semreg-bench-accuracy"
 GOAL = 0.02
 MISALIGNMENT = {"SHIFT_MAX": 1.0, "ROTATION_MAX": 5.0, "SCALE_MAX_PPM": 5000}
 
 
 def process(alg, **params):
-    args = [PROCESS, "--json", "run", alg, "--"] + [f"{k}={v}" for k, v in params.items()]
-    done = subprocess.run(args, capture_output=True, text=True)
+    done = subprocess.run(command(alg, params), capture_output=True, text=True)
     if done.returncode:
         sys.exit(f"{alg} failed:\n{done.stderr[-2000:]}")
     return json.loads(done.stdout)["results"]
@@ -44,10 +42,7 @@ def scene(folder, seed, length):
 
 def register(scene_folder, run_folder):
     t = time.perf_counter()
-    process("semreg:register", ORTHO=f"{scene_folder}/ortho.tif",
-            POINTCLOUDS=f"{scene_folder}/pointcloud.laz",
-            CONTROL_POINTS=f"{scene_folder}/control_points.gpkg", WRITE_REGISTERED="true",
-            OUTPUT_FOLDER=run_folder)
+    process("semreg:register", **register_params(scene_folder, run_folder))
     return time.perf_counter() - t
 
 

@@ -28,6 +28,8 @@ import sys
 import threading
 import time
 
+from register_call import command, register_params
+
 CACHE = "/tmp/semreg-bench-register"
 HERE = os.path.dirname(os.path.abspath(__file__))
 ROOT = os.path.dirname(HERE)
@@ -100,10 +102,7 @@ def _point_count(scene):
 def _register(scene, run):
     """Run semreg:register in a subprocess; (memory samples, wall seconds of the process)."""
     shutil.rmtree(run, ignore_errors=True)
-    cmd = [os.path.join(ROOT, "scripts", "semreg-process"), "--json", "run", "semreg:register",
-           "--", f"ORTHO={scene}/ortho.tif", f"POINTCLOUDS={scene}/pointcloud.laz",
-           f"CONTROL_POINTS={scene}/control_points.gpkg", "WRITE_REGISTERED=true",
-           f"OUTPUT_FOLDER={run}"]
+    cmd = command("semreg:register", register_params(scene, run))
     start = time.time()
     proc = subprocess.Popen(cmd, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
     samples = []
