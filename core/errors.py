@@ -27,3 +27,8 @@ class EstimationError(SemregError):
 
 class Cancelled(SemregError):
     """The user cancelled; partial outputs have been removed."""
+
+
+class RefusedError(EstimationError):
+    """The data do not support a transform: no or too few markings, an ambiguous alignment,
+    or a verification that failed. The message says why and what to try."""

@@ -3,7 +3,8 @@
 Order matters: the cheap, certain tests come first, so RANSAC sees fewer outliers.
 - `semantic`: the two ends carry different classes (the paper's constraint);
 - `poor_class`: a class marked as a poor anchor (long lines), when asked;
-- `prior`: the ends are farther apart than the point cloud's error can be (DESIGN.md);
+- `prior`: the ends are farther apart than the point cloud's error (offset and rotation)
+  can put them (DESIGN.md);
 - `ransac`: off the consensus transform by more than the threshold.
 """
 from collections import Counter
@@ -13,7 +14,7 @@ import cv2
 import numpy as np
 
 from .classes import BY_ID, CLASSES
-from .errors import EstimationError
+from .errors import RefusedError
 from .estimate import AUTO, MODELS, fit_transform
 
 POOR_ANCHORS = tuple(c.id for c in CLASSES if not c.anchor)
@@ -28,10 +29,13 @@ class FilterResult:
     counts: dict
 
 
-def filter_matches(m, *, semantic=True, drop_classes=(), max_offset=None, threshold=0.1,
-                   model="affine", confidence=0.999, max_iters=10000, seed=0):
+def filter_matches(m, *, semantic=True, drop_classes=(), max_offset=None, max_rotation=0.0,
+                   threshold=0.1, model="affine", confidence=0.999, max_iters=10000, seed=0):
     """Classify every match as kept or rejected with its reason.
 
+    max_offset / max_rotation: the prior, the point cloud's largest error at the centre of
+    the matches and its largest rotation (degrees) about it: a match is longer than that
+    allows at its distance from the centre is rejected (`prior`).
     model: of the RANSAC and the consensus fit; `auto` takes the affine here, the most
     tolerant, so that no true match is lost before the model is chosen.
     """
@@ -44,7 +48,7 @@ def filter_matches(m, *, semantic=True, drop_classes=(), max_offset=None, thresh
         poor = np.isin(m.src_class, drop_classes) | np.isin(m.dst_class, drop_classes)
         reason[poor & (reason == "")] = "poor_class"
     if max_offset is not None:
-        far = np.hypot(*(m.dst - m.src).T) > max_offset
+        far = np.hypot(*(m.dst - m.src).T) > allowed_length(m.src, max_offset, max_rotation)
         reason[far & (reason == "")] = "prior"
     alive = np.flatnonzero(reason == "")
     residual = np.full(n, np.nan)
@@ -62,6 +66,15 @@ def filter_matches(m, *, semantic=True, drop_classes=(), max_offset=None, thresh
         reason[alive] = "ransac"
     kept = reason == ""
     return FilterResult(kept, reason.tolist(), residual, transform, _counts(m, kept, reason))
+
+
+def allowed_length(src, max_offset, max_rotation):
+    """Longest match the prior allows at each point: the offset, plus what a rotation about
+    the points' centre moves a point at its distance."""
+    if len(src) == 0:
+        return np.zeros(0)
+    r = np.hypot(*(src - src.mean(axis=0)).T)
+    return max_offset + r * 2 * np.sin(np.radians(min(max_rotation, 180.0)) / 2)
 
 
 def _ransac(src, dst, model, threshold, confidence, max_iters, seed):
@@ -90,12 +103,32 @@ def _counts(m, kept, reason):
                               for c, v in sorted(classes.items())}}
 
 
+ADVICE = {
+    "semantic": "the classes at the two ends disagree: compare the two semantic rasters "
+                "(a segmentation model trained for each sensor may help)",
+    "poor_class": "turn off the poor-anchor filter (DROP_POOR)",
+    "prior": "the matches are longer than the prior allows: raise MAX_OFFSET or MAX_ROTATION "
+             "if the point cloud may be that far off",
+    "ransac": "the matches agree on no one transform: raise the RANSAC threshold (THRESHOLD "
+              "in semreg:filtermatches, RANSAC_THRESHOLD in semreg:register), or check for a "
+              "trajectory that drifts within the area",
+}
+
+
 def require_matches(result, minimum):
-    """Raise a clear error when too few matches survived to estimate a transform."""
-    if result.counts["kept"] < minimum:
-        c = result.counts
-        raise EstimationError(
-            f"only {c['kept']} of {c['total']} matches survived filtering (rejected: "
-            f"{c['by_reason']}); at least {minimum} are needed. Try a larger RANSAC threshold "
-            "or prior offset, turn off the poor-class filter, match the original rasters, or "
-            "add control points by hand")
+    """Raise RefusedError, naming the main cause and what to try, when too few matches
+    survived to estimate a transform."""
+    c = result.counts
+    if c["kept"] >= minimum:
+        return
+    by_reason = c["by_reason"]
+    if c["total"] == 0:
+        cause = ("no matches were found: the two rasters show no features the matcher can "
+                 "pair; check that both show the same markings (the semantic rasters), or "
+                 "match the original rasters (MATCH_ON=original)")
+    else:
+        cause = ADVICE[max(by_reason, key=by_reason.get)]
+    raise RefusedError(
+        f"only {c['kept']} of {c['total']} matches survived filtering (rejected: "
+        f"{by_reason}); at least {minimum} are needed. Most likely {cause}; or add control "
+        "points by hand")

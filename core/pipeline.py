@@ -2,7 +2,9 @@
 
 Each stage writes ordinary files that the stage algorithms also read, so a run can be picked up
 or redone stage by stage. The run manifest records inputs, parameters, versions, model hashes
-and timings per stage.
+and timings per stage. Before the transform is written it is verified against all the
+markings of the overlap (core/verify.py): a `failed` verdict, or a `doubtful` one unless the
+user accepts it, ends the run with the reasons and leaves no transform.json.
 """
 import os
 import platform
@@ -13,16 +15,18 @@ from .apply import apply_to_las, registered_name
 from .assess import run_assessment
 from .atomic import check_not_input, write_json
 from .controlpoints import ControlPoint
-from .errors import InputError
+from .errors import CrsError, InputError, RefusedError
 from .estimate import estimate_outputs, fit_transform
 from .filter import POOR_ANCHORS, filter_matches, require_matches
-from .match.stage import match_features
+from .match.overlap import align_overlap
 from .match.refine import refine_fit
+from .match.stage import match_features
 from .matches import write_matches
 from .progress import NO_PROGRESS
 from .raster_io import raster_grid
 from .rasterize.stage import rasterize_pointcloud
 from .segment.stage import segment_markings
+from .verify import require_accepted, verify
 
 FILES = {"intensity": "intensity.tif", "ortho_semantic": "ortho_semantic.tif",
          "ortho_markings": "ortho_markings.gpkg", "intensity_semantic": "intensity_semantic.tif",
@@ -31,13 +35,14 @@ FILES = {"intensity": "intensity.tif", "ortho_semantic": "ortho_semantic.tif",
          "transform": "transform.json", "points": "matches_kept.points",
          "residuals": "residuals.gpkg", "report": "report.html", "report_json": "report.json",
          "report_csv": "report.csv", "assess_residuals": "control_residuals.gpkg",
-         "manifest": "run_manifest.json"}
+         "verification": "verification.json", "manifest": "run_manifest.json"}
 MIN_MATCHES = 6
 
 
 @dataclass
 class RegisterParams:
     cell_size: float = None            # default: the ortho's pixel size
+    crs: str = None                    # the point clouds' CRS, when their files lack it
     ground: str = "csf"
     segmentation: str = "classical"    # or "onnx" with models below
     ortho_model: str = None
@@ -46,34 +51,52 @@ class RegisterParams:
     method: str = "xfeat_lighterglue"
     match_on: str = "semantic"
     window: int = 1024
-    max_offset: float = 3.0
-    max_rotation: float = 30.0
+    max_offset: float = 3.0            # at the centre of the point cloud's data
+    max_rotation: float = 30.0         # about that centre
     drop_poor: bool = False
     ransac_threshold: float = None     # default: 5 cells
     model: str = "auto"
     refine: bool = True                # dense sub-pixel refinement on the semantic rasters
+    accept_doubtful: bool = False      # keep a transform the verification doubts
     control_points: list = None        # ControlPoint objects to assess on
     write_registered: bool = False
 
 
 def register(ortho, pointclouds, folder, params=None, progress=NO_PROGRESS):
-    """Run every stage; returns (paths of the products, run manifest)."""
+    """Run every stage; returns (paths of the products, run manifest).
+
+    Raises RefusedError when the data do not support a transform (too few markings, too few
+    matches, or a verification that failed or, unless accepted, doubted it)."""
     params = params or RegisterParams()
     pointclouds = [os.fspath(p) for p in pointclouds]
     if not pointclouds:
         raise InputError("no point cloud given; pass one or more LAS/LAZ files")
-    os.makedirs(folder, exist_ok=True)
+    ortho_grid = raster_grid(ortho)
+    if not ortho_grid.crs_wkt:
+        raise CrsError(f"the ortho {ortho} has no CRS; assign it one (QGIS: Layer Properties "
+                       "› Source › Assigned CRS, then export; or gdal_edit.py -a_srs "
+                       "EPSG:xxxx) and run again")
+    created = _make_folder(folder)
+    try:
+        return _register(ortho, ortho_grid, pointclouds, folder, params, progress)
+    except BaseException:
+        if created and not os.listdir(folder):
+            os.rmdir(folder)    # a run that wrote nothing leaves no empty folder either
+        raise
+
+
+def _register(ortho, ortho_grid, pointclouds, folder, params, progress):
     paths = {k: os.path.join(folder, v) for k, v in FILES.items()}
     for out in paths.values():
         check_not_input(out, [ortho, *pointclouds])
-    ortho_grid = raster_grid(ortho)
+    _remove(paths["transform"], paths["verification"])   # no stale verdict from a rerun
     cell = params.cell_size or ortho_grid.dx
     threshold = params.ransac_threshold or 5 * cell
     run = _Run(progress)
 
-    run.stage("rasterize", 0.35, lambda p: rasterize_pointcloud(
-        pointclouds, paths["intensity"], reference=ortho,
-        cell_size=params.cell_size, ground=params.ground, progress=p))
+    run.stage("rasterize", 0.33, lambda p: rasterize_pointcloud(
+        pointclouds, paths["intensity"], reference=ortho, cell_size=params.cell_size,
+        crs=params.crs, ground=params.ground, progress=p))
     run.stage("segment_ortho", 0.12, lambda p: segment_markings(
         ortho, paths["ortho_semantic"], paths["ortho_markings"], method=params.segmentation,
         sensor="ortho", model=params.ortho_model, class_map=params.class_map, progress=p))
@@ -81,15 +104,18 @@ def register(ortho, pointclouds, folder, params=None, progress=NO_PROGRESS):
         paths["intensity"], paths["intensity_semantic"], paths["intensity_markings"],
         method=params.segmentation, sensor="intensity", model=params.intensity_model,
         class_map=params.class_map, progress=p))
-    matches, match_summary = run.stage("match", 0.35, lambda p: match_features(
+    alignment = run.stage("align", 0.07, lambda p: _align(paths, params, cell, run, p))
+    matches, match_summary = run.stage("match", 0.3, lambda p: match_features(
         ortho, paths["intensity"], reference_semantic=paths["ortho_semantic"],
         target_semantic=paths["intensity_semantic"], method=params.method,
         match_on=params.match_on, cell_size=cell, window=params.window,
-        max_offset=params.max_offset, max_rotation=params.max_rotation, progress=p))
+        max_offset=params.max_offset, max_rotation=params.max_rotation,
+        alignment=alignment, progress=p))
     run.summaries["match"] = match_summary
     result = run.stage("filter", 0.02, lambda p: filter_matches(
         matches, drop_classes=POOR_ANCHORS if params.drop_poor else (),
-        max_offset=params.max_offset, threshold=threshold, model=params.model))
+        max_offset=params.max_offset, max_rotation=params.max_rotation, threshold=threshold,
+        model=params.model))
     matches.status = ["kept" if k else "rejected" for k in result.kept]
     matches.reason, matches.residual = result.reason, result.residual
     crs_wkt = ortho_grid.crs_wkt
@@ -107,16 +133,21 @@ def register(ortho, pointclouds, folder, params=None, progress=NO_PROGRESS):
             fit, kept, paths["ortho_semantic"], paths["intensity_semantic"],
             coverage=paths["intensity"], cell=cell, progress=p))
         run.summaries["refine"] = refinement
+    verification = run.stage("verify", 0.01, lambda p: verify(
+        fit.transform, alignment, kept, refinement))
+    _require_verdict(verification, params, paths, fit)
     crs = _crs_name(crs_wkt)
     doc = estimate_outputs(fit, kept, crs, crs_wkt, paths["transform"], paths["residuals"],
                            paths["points"], {"inputs": {"ortho": os.fspath(ortho),
                                                         "pointclouds": pointclouds},
-                                             "refinement": refinement})
+                                             "refinement": refinement,
+                                             "verification": verification})
     points = _assessment_points(params.control_points, kept)
     _, assess_summary, _ = run.stage("assess", 0.01, lambda p: run_assessment(
         points, fit.transform, params.model, crs_wkt, paths["assess_residuals"],
         paths["report_json"], paths["report_csv"], paths["report"],
-        {"assessed_on": "control points" if params.control_points else "kept matches"}))
+        {"assessed_on": "control points" if params.control_points else "kept matches",
+         "verification": verification}))
     run.summaries["assess"] = assess_summary
     if params.write_registered:
         paths["registered"] = run.stage("apply", 0.05, lambda p: _apply_all(
@@ -125,6 +156,60 @@ def register(ortho, pointclouds, folder, params=None, progress=NO_PROGRESS):
     write_json(paths["manifest"], manifest, default=str)
     progress.set(1.0)
     return paths, manifest
+
+
+def _align(paths, params, cell, run, progress):
+    """The whole-overlap alignment, or None when matching the original rasters without
+    markings to align on; a refusal names the sensor short of markings and what to try."""
+    try:
+        return align_overlap(paths["ortho_semantic"], paths["intensity_semantic"],
+                             paths["intensity"], max_offset=params.max_offset,
+                             max_rotation=params.max_rotation, cell=cell, progress=progress)
+    except RefusedError as exc:
+        if params.match_on == "original":
+            return None
+        raise RefusedError(f"{exc}. {_density(run.summaries.get('rasterize', {}), cell)} "
+                           "Try: a denser point cloud or a larger cell (CELL_SIZE), so that "
+                           "markings show in the intensity; a segmentation model trained on "
+                           "your data (SEGMENTATION=onnx); matching the original rasters "
+                           "(MATCH_ON=original), whose result the verification can then only "
+                           "doubt; or control points picked by hand (the control-point "
+                           "editor)") from None
+
+
+def _density(summary, cell):
+    """A sentence on the point cloud's ground density, from the rasterize summary."""
+    cells = summary.get("cells_with_data")
+    if not cells:
+        return ""
+    per_cell = summary["ground_points"] / cells
+    return (f"The point cloud has {per_cell / cell ** 2:.0f} ground points per m² "
+            f"({per_cell:.2f} per {cell:g} m cell) over {cells * cell ** 2:.0f} m².")
+
+
+def _require_verdict(verification, params, paths, fit):
+    """Write the verification (with the transform, for diagnosis), then stop the run unless
+    the verdict is accepted."""
+    write_json(paths["verification"], {**verification, "transform": fit.transform
+                                       .to_dict(crs="", model=fit.model)}, default=str)
+    require_accepted(verification, params.accept_doubtful,
+                     f"; {paths['verification']} holds the details")
+
+
+def _make_folder(folder):
+    """Create the output folder; True when this run created it."""
+    if os.path.exists(folder) and not os.path.isdir(folder):
+        raise InputError(f"the output folder {folder} is an existing file; choose a folder")
+    if os.path.isdir(folder):
+        return False
+    os.makedirs(folder)
+    return True
+
+
+def _remove(*paths):
+    for p in paths:
+        if os.path.exists(p):
+            os.remove(p)
 
 
 class _Run:
@@ -204,4 +289,5 @@ def _manifest(ortho, pointclouds, params, run, doc, paths):
             "timings_s": run.timings, "stages": run.summaries,
             "transform": {k: doc[k] for k in ("a", "b", "c", "d", "e", "f", "crs")},
             "residuals": doc["residuals"], "warnings": doc["warnings"],
+            "verification": {k: doc["verification"][k] for k in ("verdict", "reasons")},
             "outputs": {k: v for k, v in paths.items() if k != "manifest"}}

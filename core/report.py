@@ -95,6 +95,22 @@ def histogram_svg(rows, width=420, height=200, bin_cm=1.0):
     return "".join(parts)
 
 
+VERDICT_COLOURS = {"ok": "#2e7d32", "doubtful": "#ef6c00", "failed": "#c62828"}
+
+
+def _verdict(verification):
+    """The verification's verdict in colour, with its reasons and the markings' agreement."""
+    if not verification:
+        return ""
+    verdict = verification["verdict"]
+    reasons = "".join(f"<li>{html.escape(r)}</li>" for r in verification["reasons"])
+    agreement = verification.get("agreement") or {}
+    table = _table(["marking group", "agreement"], [[g, v] for g, v in agreement.items()]) \
+        if agreement else ""
+    return (f'<h2>Verification: <span style="color:{VERDICT_COLOURS.get(verdict, "black")}">'
+            f'{html.escape(verdict)}</span></h2><ul>{reasons}</ul>{table}')
+
+
 def _html(rows, summary, title, extra):
     point_rows = [[r["gcp_id"], r["role"], r["origin"], r["dx"], r["dy"], r["d2"],
                    r.get("loo_dx"), r.get("loo_dy")] for r in rows]
@@ -104,7 +120,8 @@ def _html(rows, summary, title, extra):
 <title>{html.escape(title or 'Accuracy report')}</title>
 <style>body{{font-family:sans-serif;margin:2em}}table{{border-collapse:collapse}}
 td,th{{border:1px solid #ccc;padding:2px 6px;text-align:right}}</style></head><body>
-<h1>{html.escape(title or 'Accuracy report')}</h1><ul>{info}</ul>
+<h1>{html.escape(title or 'Accuracy report')}</h1>{_verdict(extra.get("verification"))}
+<ul>{info}</ul>
 <h2>Summary (metres)</h2>{_summary_table(summary)}
 <h2>Residual vectors</h2>{vector_plot_svg(rows)}
 <h2>Residual histogram</h2>{histogram_svg(rows)}

@@ -1,11 +1,15 @@
 """semreg:estimatetransform — least-squares transform from the kept matches."""
 from qgis.core import (QgsProcessing, QgsProcessingOutputNumber, QgsProcessingOutputString,
                        QgsProcessingParameterBoolean, QgsProcessingParameterEnum,
+                       QgsProcessingParameterNumber,
                        QgsProcessingParameterFeatureSource, QgsProcessingParameterFileDestination,
                        QgsProcessingParameterRasterLayer, QgsProcessingParameterVectorDestination)
 
+from ..core.errors import RefusedError
 from ..core.estimate import CHOICES, estimate_outputs, fit_transform
+from ..core.match.overlap import align_overlap
 from ..core.match.refine import refine_fit
+from ..core.verify import require_accepted, verify
 from .base import SemregAlgorithm, progress_for
 from .qgis_io import crs_strings, matches_from_source, optional_raster_file
 from .styles import load_styled, style_residuals
@@ -20,7 +24,10 @@ class EstimateTransformAlgorithm(SemregAlgorithm):
             "local origin so large map coordinates lose no precision. Writes the transform "
             "JSON (with residual statistics, standard errors, the decomposition into scales, "
             "rotation and shear, and warnings), the residual vectors and a QGIS Georeferencer "
-            ".points file of the matches used.")
+            ".points file of the matches used. With the two semantic rasters, the transform "
+            "is verified against all the markings of the overlap; a failed verification (or "
+            "a doubtful one, unless accepted; without the rasters it cannot be verified and "
+            "is doubtful) writes no transform and says why.")
 
     def initAlgorithm(self, config=None):  # noqa: N802 (QGIS API name)
         p = self.addHelpedParameter
@@ -51,6 +58,19 @@ class EstimateTransformAlgorithm(SemregAlgorithm):
                                             optional=True),
           "The point cloud's intensity raster: with it, the refinement compares only the "
           "cells the point cloud covers (a marking the drive half saw would pull a window).")
+        p(QgsProcessingParameterNumber("MAX_OFFSET", self.tr("Largest expected offset (m)"),
+                                       QgsProcessingParameterNumber.Type.Double, 3.0,
+                                       minValue=0.0),
+          "The prior of the verification's search over the whole overlap: the point cloud's "
+          "largest shift at the centre of its data.")
+        p(QgsProcessingParameterNumber("MAX_ROTATION", self.tr("Largest rotation (°)"),
+                                       QgsProcessingParameterNumber.Type.Double, 30.0,
+                                       minValue=0.0, maxValue=90.0),
+          "... and its largest rotation about that centre.")
+        p(QgsProcessingParameterBoolean("ACCEPT_DOUBTFUL", self.tr("Accept a doubtful "
+                                                                   "transform"), False),
+          "Write a transform the verification doubts (or could not verify, without the "
+          "semantic rasters), after checking it yourself. A failed one is never written.")
         p(QgsProcessingParameterFileDestination("TRANSFORM", self.tr("Transform JSON"),
                                                 "JSON files (*.json)"),
           "The transform file read by semreg:assessaccuracy and semreg:applytransform.")
@@ -67,6 +87,7 @@ class EstimateTransformAlgorithm(SemregAlgorithm):
                             ("REFINE_WINDOWS", "Windows of the refinement (0: not refined)")):
             self.addOutput(QgsProcessingOutputNumber(name, self.tr(label)))
         self.addOutput(QgsProcessingOutputString("WARNINGS", self.tr("Warnings")))
+        self.addOutput(QgsProcessingOutputString("VERDICT", self.tr("Verification verdict")))
 
     def run_stage(self, parameters, context, feedback):
         source = self.parameterAsSource(parameters, "INPUT", context)
@@ -77,21 +98,31 @@ class EstimateTransformAlgorithm(SemregAlgorithm):
         semantic = [optional_raster_file(self, parameters, n, context)
                     for n in ("REFERENCE_SEMANTIC", "TARGET_SEMANTIC")]
         refinement = {"applied": False, "note": "no semantic rasters given"}
+        alignment = None
         if all(semantic):
-            fit, refinement = refine_fit(
-                fit, matches, *semantic,
-                coverage=optional_raster_file(self, parameters, "TARGET", context),
-                progress=progress_for(feedback))
+            coverage = optional_raster_file(self, parameters, "TARGET", context)
+            progress = progress_for(feedback)
+            fit, refinement = refine_fit(fit, matches, *semantic, coverage=coverage,
+                                         progress=progress.sub(0.0, 0.5))
             feedback.pushInfo(refinement.get("note") or
                               f"refined on {refinement['aligned']} windows: the transform "
                               f"moved by up to {refinement['change']:.4f} m")
+            alignment = self._alignment(parameters, context, semantic, coverage,
+                                        progress.sub(0.5, 1.0), feedback)
+        verification = verify(fit.transform, alignment, matches,
+                              refinement if all(semantic) else None)
+        for reason in verification["reasons"]:
+            feedback.reportError(reason, fatalError=False)
+        require_accepted(verification,
+                         self.parameterAsBool(parameters, "ACCEPT_DOUBTFUL", context))
         crs, wkt = crs_strings(source.sourceCrs())
         out = {"TRANSFORM": self.parameterAsFileOutput(parameters, "TRANSFORM", context),
                "RESIDUALS": self.parameterAsOutputLayer(parameters, "RESIDUALS", context) or None,
                "POINTS": self.parameterAsFileOutput(parameters, "POINTS", context) or None}
         doc = estimate_outputs(fit, matches, crs, wkt, out["TRANSFORM"], out["RESIDUALS"],
                                out["POINTS"], {"matches_layer": source.sourceName(),
-                                                "refinement": refinement})
+                                                "refinement": refinement,
+                                                "verification": verification})
         for w in fit.warnings:
             feedback.reportError(w, fatalError=False)
         if out["RESIDUALS"]:
@@ -100,5 +131,18 @@ class EstimateTransformAlgorithm(SemregAlgorithm):
                           f"{doc['residuals']['rmse_2d']:.4f} m")
         out.update({"RMSE_2D": doc["residuals"]["rmse_2d"], "N_MATCHES": len(matches),
                     "REFINE_WINDOWS": refinement["aligned"] if refinement["applied"] else 0,
-                    "WARNINGS": "; ".join(fit.warnings)})
+                    "WARNINGS": "; ".join(fit.warnings), "VERDICT": verification["verdict"]})
         return out
+
+    def _alignment(self, parameters, context, semantic, coverage, progress, feedback):
+        """The whole-overlap alignment the verification compares with; None (and a warning)
+        when one side has too few markings."""
+        try:
+            return align_overlap(
+                *semantic, coverage,
+                max_offset=self.parameterAsDouble(parameters, "MAX_OFFSET", context),
+                max_rotation=self.parameterAsDouble(parameters, "MAX_ROTATION", context),
+                progress=progress)
+        except RefusedError as exc:
+            feedback.reportError(str(exc), fatalError=False)
+            return None

@@ -39,8 +39,14 @@ class FilterMatchesAlgorithm(SemregAlgorithm):
         p(QgsProcessingParameterNumber("MAX_OFFSET", self.tr("Largest expected offset (m)"),
                                        QgsProcessingParameterNumber.Type.Double, 3.0,
                                        minValue=0.0),
-          "A match whose ends are farther apart than this cannot be right, whatever its score "
-          "(the point cloud's error is bounded). 0 turns the test off.")
+          "The point cloud's largest shift at the centre of the matches: a match longer than "
+          "this and the rotation below allow cannot be right, whatever its score. 0 turns "
+          "the test off.")
+        p(QgsProcessingParameterNumber("MAX_ROTATION", self.tr("Largest rotation (°)"),
+                                       QgsProcessingParameterNumber.Type.Double, 30.0,
+                                       minValue=0.0, maxValue=90.0),
+          "The point cloud's largest rotation about that centre: a match at distance r from "
+          "it may be longer than the offset by what this rotation moves a point at r.")
         p(QgsProcessingParameterNumber("THRESHOLD", self.tr("RANSAC threshold (m)"),
                                        QgsProcessingParameterNumber.Type.Double, 0.1,
                                        minValue=0.001),
@@ -71,6 +77,7 @@ class FilterMatchesAlgorithm(SemregAlgorithm):
             matches, semantic=self.parameterAsBool(parameters, "SEMANTIC", context),
             drop_classes=POOR_ANCHORS if self.parameterAsBool(parameters, "DROP_POOR", context)
             else (), max_offset=max_offset or None,
+            max_rotation=self.parameterAsDouble(parameters, "MAX_ROTATION", context),
             threshold=self.parameterAsDouble(parameters, "THRESHOLD", context),
             model=CHOICES[self.parameterAsEnum(parameters, "MODEL", context)])
         matches.status = ["kept" if k else "rejected" for k in result.kept]

@@ -24,12 +24,13 @@ class MatchFeaturesAlgorithm(SemregAlgorithm):
             "window: each window pair is the same map window in both rasters. By default the "
             "semantic rasters of semreg:segmentmarkings are matched, drawn alike for both "
             "sensors (each class one grey level on black), with XFeat + LighterGlue; windows "
-            "without markings are skipped. A coarse search first finds the target's rotation "
-            "(up to ±30° by default, beyond the paper's 15° limit) and offset on a few windows "
-            "rich in markings; every window is then matched with the target pre-aligned, and "
-            "per window only the matches that agree on one residual are kept (this removes "
-            "matches off by one stripe of a crossing). Matches longer than the largest "
-            "expected offset are dropped. Output: match lines from target to reference point "
+            "without markings are skipped. First the target's rotation (up to ±30° by default, "
+            "beyond the paper's 15° limit) and offset are found by correlating all the "
+            "markings of both semantic rasters over the whole overlap, so a repeated pattern "
+            "cannot outvote the rest; every window is then matched with the target "
+            "pre-aligned, and per window only the matches that agree on one residual near the "
+            "alignment are kept (this removes matches off by one stripe of a crossing). "
+            "Output: match lines from target to reference point "
             "with the class at each end (for semreg:filtermatches).")
 
     def initAlgorithm(self, config=None):  # noqa: N802 (QGIS API name)
@@ -67,25 +68,17 @@ class MatchFeaturesAlgorithm(SemregAlgorithm):
           "whole in one of them. Less than half the window.")
         p(QgsProcessingParameterNumber("MAX_OFFSET", self.tr("Largest expected offset (m)"),
                                        Number.Double, 3.0, minValue=0.0),
-          "The point cloud's georeferencing error cannot exceed this: longer matches are "
-          "dropped, however good their score. Raise it for large rotations over large areas. "
-          "0 turns the test off.")
+          "The point cloud's largest shift at the centre of its data: the alignment is "
+          "searched within it, and a match farther than this from where the alignment puts "
+          "it is dropped, however good its score. 0 turns the limit off.")
         p(QgsProcessingParameterNumber("MAX_ROTATION", self.tr("Largest rotation (°)"),
-                                       Number.Double, 30.0, minValue=0.0, maxValue=180.0),
-          "The coarse search tries target rotations up to ± this angle (learned methods "
-          "only; SIFT is rotation invariant). 0: no rotation search.")
-        p(QgsProcessingParameterNumber("ROTATION_STEP", self.tr("Rotation search step (°)"),
-                                       Number.Double, 10.0, minValue=1.0, maxValue=45.0),
-          "Angle between two tries of the rotation search; the best try is then refined.",
-          advanced=True)
-        p(QgsProcessingParameterNumber("SEARCH_WINDOWS", self.tr("Windows for the search"),
-                                       Number.Integer, 3, minValue=1, maxValue=20),
-          "How many windows rich in markings (spread over the area) the coarse search uses.",
-          advanced=True)
+                                       Number.Double, 30.0, minValue=0.0, maxValue=90.0),
+          "The alignment is searched over target rotations up to ± this angle about the "
+          "centre of its data (beyond the learned matchers' 15° limit). 0: no rotation.")
         p(QgsProcessingParameterNumber("CONSISTENCY", self.tr("Consistency tolerance (m)"),
                                        Number.Double, optional=True, minValue=0.0),
           "Per window, keep the matches within this distance of the residual most matches "
-          "agree on after the coarse alignment. Default: 4 cells. 0 turns it off.",
+          "agree on after the alignment. Default: 4 cells. 0 turns it off.",
           advanced=True)
         p(QgsProcessingParameterNumber("MIN_SCORE", self.tr("Least match score"), Number.Double,
                                        0.1, minValue=0.0, maxValue=1.0),
@@ -140,8 +133,6 @@ class MatchFeaturesAlgorithm(SemregAlgorithm):
             overlap=self.parameterAsInt(parameters, "OVERLAP", context),
             max_offset=number("MAX_OFFSET") or None,
             max_rotation=self.parameterAsDouble(parameters, "MAX_ROTATION", context),
-            rotation_step=self.parameterAsDouble(parameters, "ROTATION_STEP", context),
-            search_windows=self.parameterAsInt(parameters, "SEARCH_WINDOWS", context),
             consistency=number("CONSISTENCY"),
             min_score=self.parameterAsDouble(parameters, "MIN_SCORE", context),
             min_marking_share=self.parameterAsDouble(parameters, "MIN_MARKING_SHARE", context),
@@ -166,9 +157,7 @@ class MatchFeaturesAlgorithm(SemregAlgorithm):
             f"{summary['windows']} windows; rotation {summary['rotation_deg']:.2f}°; dropped "
             f"{summary['dropped']}; {summary['seconds']['per_window']:.2f} s per window pair")
         if not summary["aligned"]:
-            feedback.pushWarning("the coarse alignment found no consistent matches; windows "
-                                 "were matched without it (check the inputs overlap and "
-                                 "carry markings, or raise the rotation range)")
+            feedback.pushWarning(f"no alignment: {summary['alignment_note']}")
         if summary["matches"] == 0:
             feedback.pushWarning("no matches: check that both rasters show the same markings "
                                  "and that the largest expected offset is large enough")

@@ -1,7 +1,8 @@
 """semreg:register — the whole registration in one run, every product in one folder."""
 from qgis.core import (QgsProcessing, QgsProcessingOutputFile, QgsProcessingOutputNumber,
-                       QgsProcessingOutputRasterLayer, QgsProcessingOutputVectorLayer,
-                       QgsProcessingParameterBoolean, QgsProcessingParameterEnum,
+                       QgsProcessingOutputRasterLayer, QgsProcessingOutputString,
+                       QgsProcessingOutputVectorLayer, QgsProcessingParameterBoolean,
+                       QgsProcessingParameterCrs, QgsProcessingParameterEnum,
                        QgsProcessingParameterFeatureSource, QgsProcessingParameterFile,
                        QgsProcessingParameterFolderDestination,
                        QgsProcessingParameterMultipleLayers, QgsProcessingParameterNumber,
@@ -12,7 +13,7 @@ from ..core.match.methods import METHODS
 from ..core.pipeline import RegisterParams, register
 from .alg_rasterize import GROUND
 from .base import SemregAlgorithm, progress_for
-from .qgis_io import control_points_from_source, raster_file
+from .qgis_io import control_points_from_source, crs_strings, raster_file
 from .styles import load_styled, style_markings, style_matches, style_residuals
 
 Number = QgsProcessingParameterNumber.Type
@@ -23,6 +24,7 @@ PRODUCTS = {
     "TRANSFORM": ("transform", QgsProcessingOutputFile, "Transform JSON", None),
     "REPORT": ("report", QgsProcessingOutputFile, "Accuracy report (HTML)", None),
     "MANIFEST": ("manifest", QgsProcessingOutputFile, "Run manifest", None),
+    "VERIFICATION": ("verification", QgsProcessingOutputFile, "Verification (JSON)", None),
     "INTENSITY": ("intensity", QgsProcessingOutputRasterLayer, "Intensity raster", None),
     "ORTHO_SEMANTIC": ("ortho_semantic", QgsProcessingOutputRasterLayer, "Ortho markings raster",
                        None),
@@ -45,11 +47,14 @@ class RegisterAlgorithm(SemregAlgorithm):
     DISPLAY = "Register point cloud to ortho (full run)"
     HELP = ("Runs the whole chain: rasterize the point clouds' ground intensity on the ortho "
             "grid, segment road markings in both rasters, match keypoints on the semantic "
-            "images, drop matches whose classes differ, RANSAC, fit the transform and assess "
-            "it. Every product goes into the output folder (intensity raster, semantic "
-            "rasters, marking polygons, kept and rejected matches, transform JSON, .points, "
-            "report, and the registered LAZ when asked), with a run manifest of inputs, "
-            "parameters, versions, model hashes and timings per stage.")
+            "images, drop matches whose classes differ, RANSAC, fit the transform, verify it "
+            "against all the markings of the overlap and assess it. A transform the "
+            "verification fails (or doubts, unless accepted) ends the run with the reasons "
+            "and no transform.json. Every product goes into the output folder (intensity "
+            "raster, semantic rasters, marking polygons, kept and rejected matches, "
+            "transform JSON, verification, .points, report, and the registered LAZ when "
+            "asked), with a run manifest of inputs, parameters, versions, model hashes and "
+            "timings per stage.")
 
     def initAlgorithm(self, config=None):  # noqa: N802 (QGIS API name)
         d = RegisterParams()
@@ -59,6 +64,9 @@ class RegisterAlgorithm(SemregAlgorithm):
         p(QgsProcessingParameterMultipleLayers("POINTCLOUDS", self.tr("Point clouds (LAS/LAZ)"),
                                                QgsProcessing.SourceType.TypeFile),
           "One or more LAS/LAZ files of the drive, in the ortho's CRS.")
+        p(QgsProcessingParameterCrs("CRS", self.tr("Point-cloud CRS (override)"), optional=True),
+          "The point clouds' CRS, for files that do not carry one (or carry a wrong one).",
+          advanced=True)
         p(QgsProcessingParameterNumber("CELL_SIZE", self.tr("Cell size (m)"), Number.Double,
                                        optional=True, minValue=0.001),
           "Cell size of the intensity raster and of matching. Default: the ortho's pixel size.")
@@ -86,11 +94,14 @@ class RegisterAlgorithm(SemregAlgorithm):
           "semantic: the marking rasters (the paper's way); original: the rasters themselves.")
         p(QgsProcessingParameterNumber("MAX_OFFSET", self.tr("Largest expected offset (m)"),
                                        Number.Double, d.max_offset, minValue=0.1),
-          "Upper bound of the point cloud's error; farther matches are wrong.")
+          "Upper bound of the point cloud's shift at the centre of its data. A rotation "
+          "about that centre (below) moves far points farther: the two are combined over "
+          "the area, so give each as you know it.")
         p(QgsProcessingParameterNumber("MAX_ROTATION", self.tr("Largest rotation (°)"),
                                        Number.Double, d.max_rotation, minValue=0.0,
-                                       maxValue=180.0),
-          "Rotations up to this are searched before matching.")
+                                       maxValue=90.0),
+          "Rotations up to this (about the centre of the point cloud's data) are searched "
+          "over the whole overlap before matching.")
         p(QgsProcessingParameterBoolean("DROP_POOR", self.tr("Drop poor-anchor classes"),
                                         d.drop_poor),
           "Drop matches on long lines (edge, restriction, no-parking lines).")
@@ -99,6 +110,13 @@ class RegisterAlgorithm(SemregAlgorithm):
           "auto (default; see semreg:estimatetransform): the affine when the matches "
           "determine its shear and second scale, else the similarity. Or affine (6 "
           "parameters), similarity (4) or translation (2).")
+        p(QgsProcessingParameterNumber("RANSAC_THRESHOLD", self.tr("RANSAC threshold (m)"),
+                                       Number.Double, optional=True, minValue=0.0001),
+          "Largest residual of a kept match. Default: five cells.", advanced=True)
+        p(QgsProcessingParameterBoolean("ACCEPT_DOUBTFUL", self.tr("Accept a doubtful "
+                                                                   "transform"), False),
+          "Keep a transform the verification doubts (e.g. markings that repeat, or matches "
+          "on a single marking), after checking it yourself. A failed one is never kept.")
         p(QgsProcessingParameterFeatureSource("CONTROL_POINTS", self.tr("Control points"),
                                               [QgsProcessing.SourceType.TypeVectorPoint],
                                               optional=True),
@@ -111,6 +129,7 @@ class RegisterAlgorithm(SemregAlgorithm):
         for name, label in (("N_KEPT", "Kept matches"), ("RMSE_2D", "Match RMSE 2D (m)"),
                             ("CHECK_RMSE_2D", "Check-point RMSE 2D (m)")):
             self.addOutput(QgsProcessingOutputNumber(name, self.tr(label)))
+        self.addOutput(QgsProcessingOutputString("VERDICT", self.tr("Verification verdict")))
 
     def run_stage(self, parameters, context, feedback):
         enum = lambda name, values: values[self.parameterAsEnum(parameters, name, context)]  # noqa
@@ -118,6 +137,7 @@ class RegisterAlgorithm(SemregAlgorithm):
         params = RegisterParams(
             cell_size=(self.parameterAsDouble(parameters, "CELL_SIZE", context)
                        if parameters.get("CELL_SIZE") not in (None, "") else None),
+            crs=self._crs(parameters, context),
             ground=enum("GROUND", GROUND), segmentation=enum("SEGMENTATION", SEGMENTATION),
             ortho_model=self.parameterAsFile(parameters, "ORTHO_MODEL", context) or None,
             intensity_model=self.parameterAsFile(parameters, "INTENSITY_MODEL", context) or None,
@@ -126,7 +146,10 @@ class RegisterAlgorithm(SemregAlgorithm):
             max_offset=self.parameterAsDouble(parameters, "MAX_OFFSET", context),
             max_rotation=self.parameterAsDouble(parameters, "MAX_ROTATION", context),
             drop_poor=self.parameterAsBool(parameters, "DROP_POOR", context),
+            ransac_threshold=(self.parameterAsDouble(parameters, "RANSAC_THRESHOLD", context)
+                              if parameters.get("RANSAC_THRESHOLD") not in (None, "") else None),
             model=enum("MODEL", CHOICES),
+            accept_doubtful=self.parameterAsBool(parameters, "ACCEPT_DOUBTFUL", context),
             control_points=control_points_from_source(cps) if cps is not None else None,
             write_registered=self.parameterAsBool(parameters, "WRITE_REGISTERED", context))
         folder = self.parameterAsString(parameters, "OUTPUT_FOLDER", context)
@@ -143,7 +166,17 @@ class RegisterAlgorithm(SemregAlgorithm):
         out["RMSE_2D"] = manifest["residuals"]["rmse_2d"]
         check = stages["assess"]["check"].get("rmse_2d")
         out["CHECK_RMSE_2D"] = check if check is not None else float("nan")
-        feedback.pushInfo(f"registered with {out['N_KEPT']} matches; timings (s): "
-                          f"{manifest['timings_s']}")
+        verification = manifest["verification"]
+        out["VERDICT"] = verification["verdict"]
+        for w in manifest["warnings"] + verification["reasons"]:
+            feedback.reportError(w, fatalError=False)
+        feedback.pushInfo(f"registered with {out['N_KEPT']} matches, verification "
+                          f"{out['VERDICT']}; timings (s): {manifest['timings_s']}")
         return out
+
+    def _crs(self, parameters, context):
+        if parameters.get("CRS") in (None, ""):
+            return None
+        crs = self.parameterAsCrs(parameters, "CRS", context)
+        return crs_strings(crs)[1] if crs.isValid() else None
 

@@ -1,5 +1,6 @@
 """One window pair: render both views, detect, match, and bring the matches to map coordinates
-with their classes; matches below the score or beyond the prior offset are dropped here."""
+with their classes; matches below the score, or farther than the prior offset from where the
+alignment puts them, are dropped here."""
 import time
 from dataclasses import dataclass
 
@@ -61,7 +62,9 @@ class WindowMatcher:
         dst = np.column_stack(ref_view.to_map(*ref_features.xy[i_ref].T)).reshape(-1, 2)
         pairs = Pairs(src, dst, score, tgt_classes.at(src), ref_classes.at(dst))
         if self.max_offset:
-            near = np.hypot(*(dst - src).T) <= self.max_offset
+            # the prior bounds the error left after the alignment the target is seen through
+            expected = np.column_stack(to_target.inverse().apply(*src.T)).reshape(-1, 2)
+            near = np.hypot(*(dst - expected).T) <= self.max_offset
             self.dropped["prior"] += int((~near).sum())
             pairs = pairs.subset(near)
         return pairs

@@ -25,10 +25,13 @@ from .views import View, common_grid, plan_windows
 
 WINDOW = 8.0          # m a side: the transform's error is a plain shift over this size
 MIN_WINDOW_CELLS = 128   # at coarse cells a window must still hold a few markings
-MAX_SHIFT = 2.0       # px: the fit is already this close; a larger shift is a false lock
+MAX_SHIFT = 6.0       # px: the fit is within a few cells (the verification checks that it
+                      # is the right repeat); a larger shift is a false lock
+ROUNDS = 2            # the second round starts where the first ended: windows the matches'
+                      # fit left beyond reach (a scale or rotation bias) align then
 MIN_CORRELATION = 0.6
 MIN_MARKING_SHARE = 0.01
-MIN_WINDOWS = 6       # fewer correspondences: the matches' fit is kept
+MIN_WINDOWS = 4       # fewer correspondences: the matches' fit is kept
 ECC_CRITERIA = (cv2.TERM_CRITERIA_EPS | cv2.TERM_CRITERIA_COUNT, 50, 1e-4)
 
 
@@ -43,10 +46,21 @@ def refine_fit(fit, matches, reference_semantic, target_semantic, *, coverage=No
     the matches' fit is returned unchanged and the summary says why. coverage: the target's
     data raster (the intensity raster), whose nodata cells are left out of the comparison.
     """
-    src, dst, summary = window_shifts(reference_semantic, target_semantic, fit.transform,
-                                      coverage=coverage, cell=cell, window=window,
-                                      progress=progress)
-    if len(src) < MIN_WINDOWS:
+    dense, used = None, None
+    for k in range(ROUNDS):
+        start = dense.transform if dense else fit.transform
+        src, dst, summary = window_shifts(reference_semantic, target_semantic, start,
+                                          coverage=coverage, cell=cell, window=window,
+                                          progress=progress.sub(k / ROUNDS, (k + 1) / ROUNDS))
+        if len(src) < MIN_WINDOWS:
+            break
+        try:
+            dense = fit_transform(src, dst, fit.model)
+        except EstimationError as exc:
+            summary.update(applied=False, note=f"refinement not fitted: {exc}")
+            return fit, summary
+        used = (src, summary)
+    if dense is None:
         summary["applied"] = False
         summary["note"] = (f"{len(src)} windows aligned (at least {MIN_WINDOWS} needed): the "
                            "transform of the matches is kept")
@@ -54,11 +68,7 @@ def refine_fit(fit, matches, reference_semantic, target_semantic, *, coverage=No
             # markings on both sides, yet they do not meet under the fit: it is likely wrong
             return replace(fit, warnings=[*fit.warnings, _disagreement(summary)]), summary
         return fit, summary
-    try:
-        dense = fit_transform(src, dst, fit.model)
-    except EstimationError as exc:
-        summary.update(applied=False, note=f"refinement not fitted: {exc}")
-        return fit, summary
+    src, summary = used
     t = dense.transform
     residuals = np.column_stack(t.apply(matches.src[:, 0], matches.src[:, 1])) - matches.dst
     summary.update(applied=True, rmse_windows=dense.stats()["rmse_2d"],

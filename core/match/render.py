@@ -90,15 +90,17 @@ class Side:
         return np.clip(grey + 0.5, 0, 255).astype(np.uint8), classes
 
     def content_share(self, bounds, samples=256):
-        """Share of a window's cells holding markings (semantic raster) or data (otherwise),
+        """Share of a window's cells holding markings (matching on semantic images) or data
+        (on the original rasters, which hold features where no marking was found),
         from a sparse nearest-neighbour sample: cheap enough to rank every window."""
-        source = self.semantic or self.image
+        marked = self.match_on == "semantic"
+        source = self.semantic if marked else self.image
         cell = max(bounds[2] - bounds[0], bounds[3] - bounds[1]) / samples
         got = source.read(bounds, cell, "nearest")
         if got is None:
             return 0.0
         array = got[0] if got[0].ndim == 2 else got[0][0]
-        if self.semantic is not None:
+        if marked:
             return float(np.mean(array > 0))
         return float(np.mean(source.valid(array)))
 

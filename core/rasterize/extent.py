@@ -32,7 +32,7 @@ def output_grid(bounds, crs_wkt, reference=None, cell_size=None, extent=None):
     if ref.crs_wkt and not equivalent(crs_wkt, ref.crs_wkt, bounds,
                                       tolerance=0.01 * min(ref.dx, ref.dy)):
         raise CrsError(f"the point clouds and the reference raster {reference} are in "
-                       "different CRSs; reproject one of them (or give the crs parameter if "
+                       "different CRSs; reproject one of them (or give the CRS parameter if "
                        "the point clouds are mislabelled)")
     overlap = _intersection(region, ref.bounds)
     if overlap is None:

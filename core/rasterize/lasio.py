@@ -72,7 +72,7 @@ def _header_crs(path, header):
         crs = header.parse_crs()  # WKT VLR first, then GeoTIFF keys
     except Exception as exc:  # pyproj refuses a malformed WKT or GeoKey set in many ways
         raise CrsError(f"point cloud {path} carries a CRS that cannot be parsed ({exc}); "
-                       "give the crs parameter to override it") from None
+                       "give the CRS parameter to override it") from None
     return horizontal_wkt(crs.to_wkt()) if crs is not None else ""
 
 
@@ -84,12 +84,12 @@ def resolve_crs(infos, override=None):
     if missing:
         more = f" (and {len(missing) - 1} more)" if len(missing) > 1 else ""
         raise CrsError(f"point cloud {missing[0]}{more} has no CRS (no WKT or GeoTIFF-keys "
-                       "VLR); give the crs parameter, e.g. EPSG:2154")
+                       "VLR); give the CRS parameter, e.g. EPSG:2154")
     first = infos[0]
     for info in infos[1:]:
         if not equivalent(first.crs_wkt, info.crs_wkt, info.bounds, tolerance=1e-3):
             raise CrsError(f"point clouds {first.path} and {info.path} are in different CRSs; "
-                           "reproject them to one CRS first (or give the crs parameter if the "
+                           "reproject them to one CRS first (or give the CRS parameter if the "
                            "files are mislabelled)")
     return first.crs_wkt
 

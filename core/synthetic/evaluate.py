@@ -13,7 +13,8 @@ import numpy as np
 from ..transform import read_transform_json
 
 GRID_STEPS = 25           # probe points per side of the covered area
-LAZ_SAMPLE = 200_000      # points compared per registered file (the first ones)
+LAZ_SAMPLE = 200_000      # points compared per registered file, evenly spread over all
+CHUNK = 1_000_000
 
 
 def run_errors(scene, run):
@@ -40,8 +41,13 @@ def run_errors(scene, run):
 
 
 def _laz_gaps(original, registered, truth):
-    """2D distance of each registered point from the truth applied to its original."""
+    """2D distance of registered points from the truth applied to their originals: every
+    k-th point of the whole file, so the whole drive is compared, not one end of it."""
+    gaps = []
     with laspy.open(original) as a, laspy.open(registered) as b:
-        pa, pb = a.read_points(LAZ_SAMPLE), b.read_points(LAZ_SAMPLE)
-    tx, ty = truth.apply(np.asarray(pa.x), np.asarray(pa.y))
-    return np.hypot(np.asarray(pb.x) - tx, np.asarray(pb.y) - ty)
+        step = max(1, a.header.point_count // LAZ_SAMPLE)
+        for pa, pb in zip(a.chunk_iterator(CHUNK), b.chunk_iterator(CHUNK)):
+            pa, pb = pa[::step], pb[::step]
+            tx, ty = truth.apply(np.asarray(pa.x), np.asarray(pa.y))
+            gaps.append(np.hypot(np.asarray(pb.x) - tx, np.asarray(pb.y) - ty))
+    return np.concatenate(gaps)

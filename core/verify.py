@@ -1,0 +1,187 @@
+"""Is a transform supported by the data, independently of the matches that produced it?
+
+The matches are found through the alignment, so they cannot tell whether that alignment is
+wrong by a stripe. The markings can: under a right transform the two sensors' markings lie on
+one another over the whole overlap, and no other alignment puts them there almost as well.
+So a transform is checked against
+- the markings themselves: the normalised correlation of both sensors' marking groups under
+  it (overlap.OverlapSearch.score), against the best alignment the whole-overlap search found;
+- the search: how far the transform departs from that best alignment, and whether another,
+  distinct hypothesis explains the markings almost as well (ambiguity);
+- the matches' support: on how many distinct markings and classes the kept matches lie;
+- the refinement: how many of the windows with markings on both sides align under it.
+The verdict is `ok`, `doubtful` or `failed`, with the reasons in words (DESIGN.md contract).
+"""
+import math
+
+import cv2
+import numpy as np
+
+from .classes import BY_ID
+from .errors import RefusedError
+from .match.overlap import ALL
+from .transform import Affine
+
+OK, DOUBTFUL, FAILED = "ok", "doubtful", "failed"
+FAIL_AMBIGUITY = 0.97     # another alignment explains the markings as well as this one
+DOUBT_AMBIGUITY = 0.9     # ... almost as well
+FAIL_RELATIVE = 0.8       # the transform explains the markings this much worse than the best
+DOUBT_AGREEMENT = 0.3     # the markings agree this poorly under it
+MIN_MARKINGS = 2          # distinct markings that must hold kept matches
+MATCHES_PER_MARKING = 2
+MARKING_GAP = 0.6         # m: paint closer than this is one marking (a crossing's stripes)
+MIN_ALIGNED_SHARE = 0.5   # of the refinement's windows with markings on both sides
+
+
+def verify(transform, alignment, kept, refinement=None):
+    """The verification block of the transform JSON for `transform` (target → reference).
+
+    alignment: the overlap.Alignment of the run, or None where no markings could be compared
+    (then the verdict is at best doubtful); kept: the kept Matches; refinement: the
+    refinement summary, if one ran.
+    """
+    if alignment is None:
+        return {"verdict": DOUBTFUL, "reasons": [
+            "not verified: the markings of the two sensors could not be compared (no "
+            "semantic rasters, or no markings on one side)"],
+            "support": support(kept, None)}
+    search = alignment.search
+    agreement = search.score(transform)
+    best_agreement = search.score(alignment.transform)["overall"]
+    departure = _departure(transform, alignment.transform, search)
+    ambiguity = _ambiguity(alignment)
+    backing = support(kept, search)
+    block = {"agreement": agreement, "best_alignment_agreement": best_agreement,
+             "departure_m": departure, "tolerance_m": search.tolerance,
+             "alternative_m": search.alternative_distance,
+             "ambiguity": ambiguity, "support": backing,
+             "areas": _areas(refinement), "search": alignment.summary()}
+    failed, doubts = _judge(block)
+    verdict = FAILED if failed else DOUBTFUL if doubts else OK
+    return {"verdict": verdict, "reasons": failed + doubts, **block}
+
+
+def _judge(b):
+    """(reasons to fail, reasons to doubt), in words a user can act on."""
+    failed, doubts = [], []
+    agreement = b["agreement"]["overall"]
+    if b["departure_m"] > b["tolerance_m"]:
+        failed.append(f"the transform departs by {b['departure_m']:.2f} m from the alignment "
+                      "all the markings of the overlap agree on: the matches locked onto a "
+                      "repeated pattern or a wrong rotation")
+    if b["best_alignment_agreement"] > 0 and \
+            agreement < FAIL_RELATIVE * b["best_alignment_agreement"]:
+        failed.append(f"the markings agree less under the transform ({agreement:.2f}) than "
+                      f"under the best alignment of the overlap "
+                      f"({b['best_alignment_agreement']:.2f})")
+    amb = b["ambiguity"]
+    if amb is not None:
+        how = "as well" if amb["ratio"] >= FAIL_AMBIGUITY else "almost as well"
+        said = (f"another alignment {amb['distance_m']:.2f} m / {amb['rotation_deg']:.2f}° "
+                f"away explains the markings {how} (score {amb['ratio']:.2f} of the best): "
+                "the markings repeat without enough others to tell the repeats apart")
+        if amb["ratio"] >= FAIL_AMBIGUITY:
+            failed.append(said)
+        elif amb["ratio"] >= DOUBT_AMBIGUITY:
+            doubts.append(said)
+    if agreement < DOUBT_AGREEMENT:
+        doubts.append(f"the markings of the two sensors agree poorly under the transform "
+                      f"(normalised correlation {agreement:.2f})")
+    s = b["support"]
+    if s["markings"] < MIN_MARKINGS:
+        doubts.append(f"the kept matches lie on {s['markings']} distinct marking(s): one "
+                      "marking cannot fix a transform over the whole area")
+    a = b["areas"]
+    if a and a["with_markings"] >= 4 and a["aligned"] < MIN_ALIGNED_SHARE * a["with_markings"]:
+        doubts.append(f"only {a['aligned']} of {a['with_markings']} areas with markings on "
+                      "both sides align under the transform")
+    return failed, doubts
+
+
+def _departure(transform, best, search):
+    """Largest distance between where the two transforms put the target's data (m), once
+    the best alignment takes the transform's scale: the search fixes scale at 1, and a lock
+    onto a wrong repeat differs in shift or rotation, not in scale."""
+    scale = math.sqrt(abs(transform.a * transform.d - transform.b * transform.c))
+    best = Affine.similarity(scale, about=best.apply(*search.centre)).compose(best)
+    x0, y0, x1, y1 = _data_bounds(search)
+    gx, gy = np.meshgrid(np.linspace(x0, x1, 9), np.linspace(y0, y1, 9))
+    a, b = np.array(transform.apply(gx, gy)), np.array(best.apply(gx, gy))
+    return float(np.hypot(*(a - b)).max())
+
+
+def _data_bounds(search):
+    _, tgt = search.level("fine")
+    rows = np.flatnonzero((tgt.coverage > 0.5).any(axis=1))
+    cols = np.flatnonzero((tgt.coverage > 0.5).any(axis=0))
+    if len(rows) == 0:
+        return tgt.grid.bounds
+    x0, y1 = tgt.grid.to_map(cols[0], rows[0])
+    x1, y0 = tgt.grid.to_map(cols[-1] + 1, rows[-1] + 1)
+    return float(x0), float(y0), float(x1), float(y1)
+
+
+def _ambiguity(alignment):
+    alt, best = alignment.alternative, alignment.best
+    if alt is None or best.score <= 0:
+        return None
+    return {"ratio": alt.score / best.score,
+            "distance_m": math.hypot(alt.shift[0] - best.shift[0], alt.shift[1] - best.shift[1]),
+            "rotation_deg": alt.angle - best.angle,
+            "alternative": {"rotation_deg": alt.angle, "shift": list(alt.shift),
+                            "score": alt.score}}
+
+
+def support(kept, search):
+    """Distinct markings and classes that hold kept matches (their reference ends)."""
+    classes = sorted({int(c) for c in kept.dst_class if c > 0})
+    out = {"matches": len(kept), "classes": [BY_ID[c].name for c in classes if c in BY_ID]}
+    if search is None:
+        out["markings"] = len(classes)
+        return out
+    ref, _ = search.level("fine")
+    labels = _markings(ref.groups[ALL], ref.grid.dx)
+    col, row = ref.grid.to_pixel(kept.dst[:, 0], kept.dst[:, 1])
+    col, row = np.floor(col).astype(int), np.floor(row).astype(int)
+    h, w = labels.shape
+    inside = (col >= 0) & (col < w) & (row >= 0) & (row < h)
+    hit = labels[row[inside], col[inside]]
+    ids, counts = np.unique(hit[hit > 0], return_counts=True)
+    held = counts[counts >= MATCHES_PER_MARKING]
+    out.update(markings=int(len(held)),
+               largest_share=float(held.max() / len(kept)) if len(held) else 0.0)
+    return out
+
+
+def _markings(paint, cell):
+    """Labels of the distinct markings: paint closed over MARKING_GAP (a crossing's stripes
+    are one marking, separate dashes are not)."""
+    size = max(1, int(round(MARKING_GAP / cell)))
+    kernel = cv2.getStructuringElement(cv2.MORPH_ELLIPSE, (size, size))
+    mask = cv2.morphologyEx((paint > 0.25).astype(np.uint8), cv2.MORPH_CLOSE, kernel)
+    # a keypoint sits on a marking's edge or corner, up to a few cells outside the paint
+    mask = cv2.dilate(mask, np.ones((5, 5), np.uint8))
+    return cv2.connectedComponents(mask, connectivity=8)[1]
+
+
+def _areas(refinement):
+    if not refinement or "with_markings" not in refinement:
+        return None
+    return {"windows": refinement["windows"], "with_markings": refinement["with_markings"],
+            "aligned": refinement["aligned"]}
+
+
+def require_accepted(verification, accept_doubtful, details=""):
+    """Raise RefusedError with the reasons and what to try unless the verdict is ok (or
+    doubtful and accepted). details: where the full verification was written."""
+    verdict = verification["verdict"]
+    if verdict == OK or (verdict == DOUBTFUL and accept_doubtful):
+        return
+    accept = ("accept it with ACCEPT_DOUBTFUL=true if you have checked it, or "
+              if verdict == DOUBTFUL else "")
+    raise RefusedError(
+        f"the transform was not accepted: verification {verdict}: "
+        f"{'; '.join(verification['reasons'])}. No transform was written{details}. What to "
+        f"try: {accept}add control points by hand (the control-point editor), give a tighter "
+        "prior (MAX_OFFSET, MAX_ROTATION) if you know the error is smaller, or register a "
+        "larger area with more markings")

@@ -1,0 +1,124 @@
+"""The whole-overlap alignment and the verification: right transforms pass, a lock onto a
+repeated pattern or a wrong rotation fails, a pattern that only repeats is not trusted.
+
+The semantic rasters are the scene's truth markings burnt on each grid (tests/core/
+match_scenes.py), so these tests measure alignment and verification apart from segmentation.
+"""
+import numpy as np
+import pytest
+from shapely.geometry import box
+
+from semantic_registration.core.errors import RefusedError
+from semantic_registration.core.match.overlap import align_overlap
+from semantic_registration.core.matches import Matches
+from semantic_registration.core.synthetic.scene import SceneParams
+from semantic_registration.core.transform import Affine
+from semantic_registration.core.verify import FAILED, OK, require_accepted, verify
+from semantic_registration.core.vector_io import write_layer
+from semantic_registration.tests.core.match_scenes import burn_markings, make_pair
+
+
+@pytest.fixture(scope="module")
+def pair(tmp_path_factory):
+    """A 40 m test scene turned by 12° and shifted by about 2 m."""
+    return make_pair(str(tmp_path_factory.mktemp("pair")),
+                     SceneParams.test(seed=3, rotation_deg=12.0, shift=(1.6, -1.2)))
+
+
+@pytest.fixture(scope="module")
+def alignment(pair):
+    return align_overlap(pair["ortho_semantic"], pair["intensity_semantic"],
+                         pair["intensity"], max_offset=3.0, max_rotation=30.0)
+
+
+def _worst(found, truth, pair):
+    """Largest distance between two transforms over the target's data."""
+    x0, y0, x1, y1 = _data_box(pair)
+    gx, gy = np.meshgrid(np.linspace(x0, x1, 11), np.linspace(y0, y1, 11))
+    return float(np.hypot(*(np.array(found.apply(gx, gy)) - np.array(truth.apply(gx, gy))))
+                 .max())
+
+
+def _data_box(pair):
+    from semantic_registration.core.raster_io import raster_grid
+    return raster_grid(pair["intensity"]).bounds
+
+
+def _matches(transform, pair, n=60, seed=0):
+    """Matches spread over the ortho's markings, their target ends put by `transform`."""
+    from osgeo import gdal
+    ds = gdal.Open(pair["ortho_semantic"])
+    classes = ds.ReadAsArray()
+    gt = ds.GetGeoTransform()
+    rows, cols = np.nonzero(classes)
+    pick = np.random.default_rng(seed).choice(len(rows), n, replace=False)
+    dst = np.column_stack([gt[0] + (cols[pick] + 0.5) * gt[1], gt[3] + (rows[pick] + 0.5) * gt[5]])
+    src = np.column_stack(transform.inverse().apply(*dst.T))
+    cls = classes[rows[pick], cols[pick]].astype(int)
+    return Matches(src, dst, np.ones(n), cls, cls, ["test"] * n)
+
+
+def test_the_whole_overlap_finds_rotation_and_shift(pair, alignment):
+    truth = pair["truth_affine"]
+    assert _worst(alignment.transform, truth, pair) < 0.1
+    assert alignment.best.angle == pytest.approx(truth.decompose()["rotation_deg"], abs=0.1)
+
+
+def test_the_truth_is_verified_ok(pair, alignment):
+    truth = pair["truth_affine"]
+    v = verify(truth, alignment, _matches(truth, pair))
+    assert v["verdict"] == OK, v["reasons"]
+    assert v["departure_m"] < v["tolerance_m"] and v["support"]["markings"] >= 2
+    assert v["agreement"]["overall"] >= 0.8 * v["best_alignment_agreement"]
+    require_accepted(v, accept_doubtful=False)
+
+
+@pytest.mark.parametrize("wrong", [Affine(e=0.9), Affine.similarity(1.0, 1.0)],
+                         ids=["one stripe off", "a degree off"])
+def test_a_wrong_transform_fails_with_its_reason(pair, alignment, wrong):
+    truth = pair["truth_affine"]
+    about = np.array(truth.apply(*alignment.search.centre))
+    off = Affine(e=about[0], f=about[1]).compose(wrong).compose(
+        Affine(e=-about[0], f=-about[1])).compose(truth)
+    v = verify(off, alignment, _matches(off, pair))
+    assert v["verdict"] == FAILED
+    assert any("departs" in r for r in v["reasons"])
+    with pytest.raises(RefusedError, match="verification failed.*departs"):
+        require_accepted(v, accept_doubtful=True)
+
+
+def test_without_markings_to_compare_the_verdict_is_doubtful(pair):
+    truth = pair["truth_affine"]
+    v = verify(truth, None, _matches(truth, pair))
+    assert v["verdict"] == "doubtful" and "not verified" in v["reasons"][0]
+    with pytest.raises(RefusedError, match="ACCEPT_DOUBTFUL"):
+        require_accepted(v, accept_doubtful=False)
+    require_accepted(v, accept_doubtful=True)
+
+
+def test_a_pattern_that_only_repeats_is_not_trusted(pair, tmp_path):
+    """Stripes alone, 0.5 m wide every 1 m, in both rasters: a shift by one period explains
+    them as well as the truth does."""
+    truth = pair["truth_affine"]
+    x0, y0, x1, y1 = _data_box(pair)
+    cx, cy = (x0 + x1) / 2, (y0 + y1) / 2
+    stripes = [box(cx - 6 + i, cy - 2, cx - 5.5 + i, cy + 2) for i in range(12)]
+    markings = str(tmp_path / "stripes.gpkg")
+    write_layer(markings, "markings", "Polygon", [("class_id", int)],
+                [(s, {"class_id": 5}) for s in stripes], "")
+    ref, tgt = str(tmp_path / "ref.tif"), str(tmp_path / "tgt.tif")
+    burn_markings(markings, pair["ortho"], ref)
+    burn_markings(markings, pair["intensity"], tgt, moved_by=truth.inverse(), only_data=True)
+    found = align_overlap(ref, tgt, pair["intensity"], max_offset=3.0, max_rotation=30.0)
+    v = verify(truth, found, _matches(truth, pair))
+    assert v["verdict"] in ("doubtful", "failed")
+    assert v["ambiguity"]["ratio"] > 0.85 and "repeat" in " ".join(v["reasons"])
+
+
+def test_too_little_paint_is_refused_naming_the_side(pair, tmp_path):
+    empty = str(tmp_path / "empty.gpkg")
+    write_layer(empty, "markings", "Polygon", [("class_id", int)], [], "")
+    blank = str(tmp_path / "blank.tif")
+    burn_markings(empty, pair["intensity"], blank)
+    with pytest.raises(RefusedError, match=r"target semantic raster .*blank.tif marks 0.0 m²"):
+        align_overlap(pair["ortho_semantic"], blank, pair["intensity"])
