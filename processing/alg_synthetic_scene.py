@@ -1,9 +1,11 @@
 """semreg:syntheticscene — a road scene with known truth, to try the plugin without data."""
 from qgis.core import (QgsProcessingOutputFile, QgsProcessingOutputRasterLayer,
-                       QgsProcessingOutputVectorLayer, QgsProcessingParameterCrs,
+                       QgsProcessingOutputVectorLayer, QgsProcessingParameterBoolean,
+                       QgsProcessingParameterCrs, QgsProcessingParameterEnum,
                        QgsProcessingParameterFolderDestination, QgsProcessingParameterNumber)
 
 from ..core.synthetic.scene import SceneParams, generate_scene
+from ..core.synthetic.style import LAYOUTS
 from .base import SemregAlgorithm, progress_for
 
 Number = QgsProcessingParameterNumber.Type
@@ -17,13 +19,29 @@ class SyntheticSceneAlgorithm(SemregAlgorithm):
             "orthophoto (GeoTIFF), an MLS point cloud (LAZ 1.4) misaligned by a known affine, "
             "the marking polygons with their class, the truth transform JSON, and control "
             "points (GeoPackage and QGIS Georeferencer .points). The same seed gives the same "
-            "scene. Use it to try the pipeline, or to measure it against the truth.")
+            "scene. Use it to try the pipeline, or to measure it against the truth. With "
+            "'Randomize' the seed also draws the layout, the marking standard, the surface, "
+            "the occluders, both sensors' character and an affine misalignment from the "
+            "ranges real roads span (README, Synthetic scenes).")
+    LAYOUT_OPTIONS = ("random",) + LAYOUTS
 
     def initAlgorithm(self, config=None):  # noqa: N802 (QGIS API name)
         d = SceneParams()
         p = self.addHelpedParameter
         p(QgsProcessingParameterNumber("SEED", self.tr("Seed"), Number.Integer, d.seed, minValue=0),
           "Random seed: the same seed gives the same scene and the same misalignment.")
+        p(QgsProcessingParameterBoolean("RANDOMIZE", self.tr("Randomize the world"), False),
+          "Off: the demo's one style (Taiwanese markings, a four-way junction). On: the seed "
+          "draws the layout (unless one is chosen), the marking standard, worn paint, surface, "
+          "occluders, sensor character and x/y scales and shear of the misalignment.")
+        p(QgsProcessingParameterEnum("LAYOUT", self.tr("Layout"), self.LAYOUT_OPTIONS,
+                                     defaultValue=0, optional=True),
+          "Kind of road: 'random' lets the seed choose (with Randomize off, 'random' keeps "
+          "the demo's four-way junction unless another layout is chosen).")
+        p(QgsProcessingParameterNumber("WIDTH", self.tr("Scene width across the road (m)"),
+                                       Number.Double, 64.0, minValue=20.0, maxValue=500.0),
+          "Metres across the main road (the scene is LENGTH × WIDTH); 40 with LENGTH 40 makes "
+          "a 40 × 40 m junction.", advanced=True)
         p(QgsProcessingParameterNumber("LENGTH", self.tr("Road length (m)"), Number.Double,
                                        d.length, minValue=20.0, maxValue=5000.0),
           "Length of the main road. An intersection comes every 150 m (at least one). "
@@ -94,7 +112,9 @@ class SyntheticSceneAlgorithm(SemregAlgorithm):
             shift_max=num("SHIFT_MAX"), rotation_max=num("ROTATION_MAX"),
             scale_max_ppm=num("SCALE_MAX_PPM"), drift_per_100m=(num("DRIFT_X"), num("DRIFT_Y")),
             n_control=self.parameterAsInt(parameters, "N_CONTROL", context),
-            picking_noise=num("PICKING_NOISE"))
+            picking_noise=num("PICKING_NOISE"),
+            randomize=self.parameterAsBool(parameters, "RANDOMIZE", context),
+            layout=self._layout(parameters, context), width=num("WIDTH"))
         folder = self.parameterAsString(parameters, "OUTPUT_FOLDER", context)
         paths = generate_scene(folder, params, progress_for(feedback))
         for key in ("ortho", "markings", "control_points"):
@@ -103,3 +123,9 @@ class SyntheticSceneAlgorithm(SemregAlgorithm):
         return {"ORTHO": paths["ortho"], "MARKINGS": paths["markings"],
                 "CONTROL_POINTS": paths["control_points"], "POINTCLOUD": paths["pointcloud"],
                 "TRUTH": paths["truth"], "POINTS_FILE": paths["points"], "OUTPUT_FOLDER": folder}
+
+    def _layout(self, parameters, context):
+        """The chosen layout's name; 'random' only matters with RANDOMIZE on."""
+        choice = self.LAYOUT_OPTIONS[self.parameterAsEnum(parameters, "LAYOUT", context)]
+        randomize = self.parameterAsBool(parameters, "RANDOMIZE", context)
+        return choice if choice != "random" or randomize else None

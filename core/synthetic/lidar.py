@@ -38,8 +38,9 @@ import shapely
 from ..atomic import atomic_path
 from ..errors import InputError
 from ..progress import NO_PROGRESS
-from .layout import HALF_ROAD, KERB_H
+from .model import KERB_H
 from .paint import COLORS, coverage
+from .style import LidarStyle
 
 SPEED = 10.0                     # m/s
 MOUNT_HEIGHT = 2.5               # heads above the road under the vehicle
@@ -54,8 +55,9 @@ INTENSITY_NOISE = 0.08           # sigma of the log-normal intensity noise
 WALL_PIECE = 8.0                 # long walls are cut into pieces so ray culling stays tight
 
 TRUTH = {"ground": 2, "tree": 5, "wall": 6, "car": 20, "pole": 21}
+PERSON = 22                      # pedestrians (only in styles that place them)
 REFLECTANCE = {"asphalt": 0.12, "concrete": 0.3, "kerb": 0.35, "wall": 0.45, "trunk": 0.25,
-               "leaves": 0.4, "pole": 0.3}
+               "leaves": 0.4, "pole": 0.3, "person": 0.3}
 PAINT = {COLORS["white"]: 0.75, COLORS["yellow"]: 0.6, COLORS["red"]: 0.45}
 ROAD, SIDEWALK, KERB, OBJECT = 0, 1, 2, 3          # what a ray hit, for its reflectance
 
@@ -102,36 +104,54 @@ def simulate_drive(layout, path, misalignment, crs_wkt="", density=4000.0, seed=
     truth_counts, density (measured beside the trajectory, pts/m²) and the scanner settings.
     """
     _check(layout, path, density, chunk_seconds)
-    scanner = Scanner.for_density(density)
-    track = _Track(layout.trajectory)
+    # a second pass (layout.passes) shares the density, so the cloud costs what one pass did
+    tracks = [_Track(line) for line in [layout.trajectory] + list(layout.passes)]
+    scanner = Scanner.for_density(density / len(tracks))
+    track = tracks[0]
     world = _World(layout, seed)
     probe = _DensityProbe(track, layout.bounds)
     counts = dict.fromkeys(TRUTH, 0)
-    total = int(track.length / SPEED * scanner.line_rate)
     per_chunk = max(1, round(chunk_seconds * scanner.line_rate))
-    n_chunks = max(1, math.ceil(total / per_chunk))
     shift = _Shift(misalignment, drift)
     header = _header(crs_wkt, shift.apply(*_centre(layout.bounds), 0.0))
     compress = os.fspath(path).lower().endswith(".laz")
     with atomic_path(path) as tmp:
         with laspy.open(tmp, mode="w", header=header, do_compress=compress,
                         laz_backend=laspy.LazBackend.Lazrs) as writer:
-            for i in range(n_chunks):
-                progress.step(i / n_chunks)
-                lines = _Lines(scanner, track, layout, i * per_chunk,
-                               min(total, (i + 1) * per_chunk))
-                pts = _scan(lines, world, np.random.default_rng([seed, i]))
-                probe.add(pts)
-                for name, code in TRUTH.items():
-                    counts[name] += int(np.count_nonzero(pts.truth == code))
-                writer.write_points(_record(writer.header, pts, shift))
+            start = 0.0
+            for k, tr in enumerate(tracks):
+                world.pass_gain = None if k == 0 and len(tracks) == 1 else \
+                    world.look.head_gains[min(k, 1)]
+                sub = progress.sub(k / len(tracks), (k + 1) / len(tracks))
+                for pts in _drive(scanner, tr, layout, world, per_chunk, sub,
+                                  (seed,) if k == 0 else (seed, k)):
+                    pts.time += start
+                    if k == 0:
+                        probe.add(pts)
+                    for name, code in TRUTH.items():
+                        counts[name] += int(np.count_nonzero(pts.truth == code))
+                    people = int(np.count_nonzero(pts.truth == PERSON))
+                    if people:
+                        counts["person"] = counts.get("person", 0) + people
+                    writer.write_points(_record(writer.header, pts, shift))
+                start += tr.length / SPEED
             progress.step(1.0)
         hdr = writer.header
     return {"points": int(hdr.point_count), "bounds": [float(v) for v in (*hdr.mins, *hdr.maxs)],
             "truth_counts": counts, "density": probe.density(),
             "density_requested": float(density), "line_rate_hz": scanner.line_rate,
             "pulses_per_line": scanner.pulses, "pulse_rate_hz": scanner.pulse_rate,
-            "duration_s": track.length / SPEED}
+            "duration_s": sum(tr.length for tr in tracks) / SPEED, "passes": len(tracks)}
+
+
+def _drive(scanner, track, layout, world, per_chunk, progress, prefix):
+    """Points of one pass along `track`, chunk by chunk (true coordinates, time from 0)."""
+    total = int(track.length / SPEED * scanner.line_rate)
+    n_chunks = max(1, math.ceil(total / per_chunk))
+    for i in range(n_chunks):
+        progress.step(i / n_chunks)
+        lines = _Lines(scanner, track, layout, i * per_chunk, min(total, (i + 1) * per_chunk))
+        yield _scan(lines, world, np.random.default_rng([*prefix, i]))
 
 
 def _check(layout, path, density, chunk_seconds):
@@ -238,14 +258,15 @@ class _Ground:
 
     def __init__(self, layout):
         self.layout = layout
-        x = layout.origin[0]
-        self.crown = float(layout.ground_height(x, layout.road_y))
-        self.camber = self.crown - float(layout.ground_height(x, layout.road_y + 1.0))
-        ry = layout.road_y
-        # (axis, position, direction towards the carriageway)
-        self.faces = [(1, ry - HALF_ROAD, 1.0), (1, ry + HALF_ROAD, -1.0)]
-        for cx in layout.intersections:
-            self.faces += [(0, cx - HALF_ROAD, 1.0), (0, cx + HALF_ROAD, -1.0)]
+        self.crown, self.camber = layout.road_plane()
+        ry, h = layout.road_y, layout.half_road
+        # (axis, position, direction towards the carriageway); a free layout's kerbs are not
+        # axis-aligned: pulses that would meet their faces find no ground there instead
+        self.faces = []
+        if layout.free_road is None:
+            self.faces = [(1, ry - h, 1.0), (1, ry + h, -1.0)]
+            for cx in layout.intersections:
+                self.faces += [(0, cx - h, 1.0), (0, cx + h, -1.0)]
 
     def hit(self, o, d, bbox):
         """(t, incidence cosine, material) of each ray's first ground hit; t = inf for none."""
@@ -365,6 +386,8 @@ def _cylinder_kind(layout):
             for p in layout.poles]
     rows += [(t.x, t.y, t.trunk_r, t.crown_z, TRUTH["tree"], REFLECTANCE["trunk"])
              for t in layout.trees]
+    rows += [(p.x, p.y, p.radius, p.height, PERSON, REFLECTANCE["person"])
+             for p in layout.lidar_people]
     x, y, r, height, truth, refl = np.array(rows, float).reshape(-1, 6).T
     z0 = layout.ground_height(x, y)
     params = {"x": x, "y": y, "r": r, "z0": z0, "z1": z0 + height}
@@ -487,9 +510,14 @@ class _World:
         self.ground = _Ground(layout)
         self.kinds = [k for k in (_box_kind(layout), _cylinder_kind(layout), _crown_kind(layout))
                       if len(k.radius)]
-        self.marks = _Polygons([m.geometry for m in layout.markings])
-        self.wear = np.array([m.wear for m in layout.markings], float)
-        self.paint = np.array([PAINT[COLORS[m.color]] for m in layout.markings], float)
+        paint = layout.paint
+        self.marks = _Polygons([m.painted for m in paint])
+        self.wear = np.array([m.wear for m in paint], float)
+        self.paint = np.array([PAINT[COLORS[m.color]] for m in paint], float)
+        self.contrast = np.array([m.contrast for m in paint], float)
+        style = getattr(layout, "style", None)
+        self.look = style.lidar if style is not None else LidarStyle()
+        self.pass_gain = None           # set per pass when the drive has several
         patches = [(g, tone) for g, tone in layout.patches if not g.is_empty]
         self.patches = _Polygons([g for g, _ in patches])
         self.tone = np.array([tone for _, tone in patches], float)
@@ -503,6 +531,8 @@ class _World:
         m = self.marks.which(cells)
         on = m >= 0
         left = coverage(self.wear[m[on]], x[on], y[on], self.seed)
+        if np.any(self.contrast != 1.0):
+            left = left * self.contrast[m[on]]
         refl[on] += left * (self.paint[m[on]] - refl[on])
         return refl
 
@@ -610,11 +640,21 @@ def _scan(lines, world, rng):
     refl[road] = world.road_reflectance(x[road], y[road])
     refl[material == SIDEWALK] = REFLECTANCE["concrete"]
     refl[material == KERB] = REFLECTANCE["kerb"]
-    echo = refl * cos / (1.0 + (t / FALLOFF_RANGE) ** 2)
+    look = world.look
+    if look.incidence_power != 1.0:
+        cos = cos ** look.incidence_power
+    echo = refl * cos / (1.0 + (t / look.falloff_range) ** 2)
     echo *= np.exp(INTENSITY_NOISE * rng.standard_normal(len(ray), dtype=np.float32))
-    intensity = np.round(np.clip(echo, 0.0, 1.0) * 65535).astype(np.uint16)
+    line = ray // lines.scanner.pulses
+    if look.striping > 0:          # each scan line's gain wanders a little (calibration)
+        echo *= np.exp(look.striping * rng.standard_normal(len(lines.head)))[line]
+    gains = look.head_gains if world.pass_gain is None else (world.pass_gain,) * 2
+    if gains != (1.0, 1.0):
+        echo *= np.asarray(gains, float)[lines.head[line]]
+    full = (1 << look.intensity_bits) - 1     # the sensor's intensity scale
+    intensity = np.round(np.clip(echo, 0.0, 1.0) * full).astype(np.uint16)
     return _Points(x, y, z, intensity, lines.ray_time[ray], lines.theta[ray],
-                   lines.head[ray // lines.scanner.pulses], truth, noisy * lines.sin_theta[ray])
+                   lines.head[line], truth, noisy * lines.sin_theta[ray])
 
 
 class _DensityProbe:

@@ -26,15 +26,33 @@ from ..errors import InputError
 from ..geom_raster import burn
 from ..progress import NO_PROGRESS
 from ..raster_io import Grid, RasterWriter
-from .layout import HALF_ROAD, LANE_W
+from .style import OrthoStyle
 from .noise import fractal_noise, value_noise
 from .paint import paint_rasters
 
-SUN_AZIMUTH = math.radians(155.0)     # from north, clockwise: late-morning sun, south-south-east
-SUN_ELEVATION = math.radians(50.0)
-SUN = np.array([math.sin(SUN_AZIMUTH) * math.cos(SUN_ELEVATION),
-                math.cos(SUN_AZIMUTH) * math.cos(SUN_ELEVATION), math.sin(SUN_ELEVATION)])
-SHADOW_STEP = -SUN[:2] / math.tan(SUN_ELEVATION)   # ground offset of a shadow per metre of height
+
+
+@dataclass(frozen=True)
+class Sun:
+    """Where the sun stands: its unit vector and a shadow's ground offset per metre of height."""
+    azimuth: float        # radians from north, clockwise
+    elevation: float
+
+    @property
+    def vec(self):
+        a, e = self.azimuth, self.elevation
+        return np.array([math.sin(a) * math.cos(e), math.cos(a) * math.cos(e), math.sin(e)])
+
+    @property
+    def step(self):
+        return -self.vec[:2] / math.tan(self.elevation)
+
+
+# the demo's late-morning sun, south-south-east
+SUN_DEFAULT = Sun(math.radians(OrthoStyle.sun_azimuth), math.radians(OrthoStyle.sun_elevation))
+SUN_AZIMUTH, SUN_ELEVATION = SUN_DEFAULT.azimuth, SUN_DEFAULT.elevation
+SUN = SUN_DEFAULT.vec
+SHADOW_STEP = SUN_DEFAULT.step   # ground offset of a shadow per metre of height
 SHADOW_TINT = np.array([0.39, 0.43, 0.51], np.float32)  # shade is lit by the blue sky only
 
 ASPHALT, PAVER, KERB, SOIL = range(4)
@@ -87,6 +105,7 @@ def covered_area(layout, seed=0):
     parts += [foot.buffer(0.3) for foot in plan.car_feet]
     parts += [c.outline.buffer(CROWN_FRINGE) for c in plan.crowns]
     parts += [g for g, _ in plan.pole_parts]
+    parts += [g.buffer(0.1) for g, _ in plan.people]
     return unary_union(parts)
 
 
@@ -142,40 +161,58 @@ class _Plan:
     crack_cores: list
     pole_parts: list      # (polygon, POLE_RGB index)
     exposure: object
+    sun: Sun
+    look: OrthoStyle      # blur, exposure, white balance, JPEG
+    ground_rgb: np.ndarray
+    people: list          # (polygon, rgb) pedestrians seen from above
+
+
+CONCRETE_RGB = (168, 165, 158)
+PEOPLE_RGB = [(40, 40, 45), (180, 40, 40), (60, 80, 150), (200, 200, 190), (90, 70, 50)]
 
 
 def _plan(layout, grid, seed):
     rng = np.random.default_rng([seed, 5150])   # a stream of its own: layout draws stay put
-    lots = [lot for wall in layout.walls for lot in _lots(layout, wall, rng)]
+    style = getattr(layout, "style", None)
+    look = style.ortho if style is not None else OrthoStyle()
+    sun = Sun(math.radians(look.sun_azimuth), math.radians(look.sun_elevation))
+    ground_rgb = GROUND_RGB.copy()
+    if style is not None and style.surface.material == "concrete":
+        ground_rgb[ASPHALT] = CONCRETE_RGB
+    lots = [lot for wall in layout.walls for lot in _lots(layout, wall, rng, sun)]
     crowns = [_crown(t, rng) for t in layout.trees]
     cars = [(c, 1.0 if c.cy < layout.road_y else -1.0) for c in layout.ortho_cars]
     feet = [c.footprint() for c, _ in cars]
     crack_w = max(0.011, 0.55 * grid.dx)   # thinner than a pixel would vanish between centres
     return _Plan(
-        layout=layout, grid=grid, seed=seed, pad=_pad(grid.dx),
+        layout=layout, grid=grid, seed=seed, pad=_pad(grid.dx, look.blur_px),
         grain=_Grain(seed, 0.6, specks=2.0), noise=_Grain(seed + 1, 0.6),
         leaves=_Grain(seed + 2, max(0.6, 0.04 / grid.dx)),
         lots=lots, crowns=crowns, cars=cars, car_feet=feet,
         car_contacts=[f.buffer(0.05) for f in feet],
-        building_shadows=[_prism_shadow(_footprint(lot), lot.height) for lot in lots],
-        tree_shadows=[s for t, c in zip(layout.trees, crowns) for s in _tree_shadow(t, c)],
-        small_shadows=[_car_shadow(f, c.height) for f, (c, _) in zip(feet, cars)]
-        + [s for p in layout.poles for s in _pole_shadow(layout, p)],
+        building_shadows=[_prism_shadow(_footprint(lot), lot.height, sun) for lot in lots],
+        tree_shadows=[s for t, c in zip(layout.trees, crowns) for s in _tree_shadow(t, c, sun)],
+        small_shadows=[_car_shadow(f, c.height, sun) for f, (c, _) in zip(feet, cars)]
+        + [s for p in layout.poles for s in _pole_shadow(layout, p, sun)]
+        + [_prism_shadow(Point(p.x, p.y).buffer(0.6 * p.radius, 12), p.height, sun)
+           for p in layout.ortho_people],
         pits=[box(t.x - 0.6, t.y - 0.6, t.x + 0.6, t.y + 0.6) for t in layout.trees],
         patch_edges=[poly.boundary.buffer(0.025) for poly, _ in layout.patches],
         crack_bands=[c.buffer(2.5 * crack_w) for c in layout.cracks],
         crack_cores=[c.buffer(crack_w) for c in layout.cracks],
         pole_parts=[part for p in layout.poles for part in _pole_parts(layout, p)],
-        exposure=_exposure(layout, grid, rng))
+        exposure=_exposure(layout, grid, rng), sun=sun, look=look, ground_rgb=ground_rgb,
+        people=[(Point(p.x, p.y).buffer(p.radius, 12), PEOPLE_RGB[i % len(PEOPLE_RGB)])
+                for i, p in enumerate(layout.ortho_people)])
 
 
-def _pad(cell):
+def _pad(cell, optics_px=OPTICS_SIGMA_PX):
     """Window margin covering the widest blur, in pixels."""
-    widest = max(max(SIGMAS.values()) / cell, OPTICS_SIGMA_PX)
+    widest = max(max(SIGMAS.values()) / cell, optics_px)
     return int(math.ceil(3 * widest)) + 2
 
 
-def _lots(layout, wall, rng):
+def _lots(layout, wall, rng, sun):
     """Split a wall (an x-aligned façade box, as make_layout builds them) into buildings."""
     x0, y0, x1, y1 = layout.bounds
     side = 1.0 if wall.cy > layout.road_y else -1.0
@@ -186,10 +223,10 @@ def _lots(layout, wall, rng):
     while xb - cuts[-1] > 13.0:
         cuts.append(cuts[-1] + rng.uniform(4.5, 10.0))
     cuts.append(xb)
-    return [_lot(a, b, foot_y, far_y, side, wall, rng) for a, b in zip(cuts[:-1], cuts[1:])]
+    return [_lot(a, b, foot_y, far_y, side, wall, rng, sun) for a, b in zip(cuts[:-1], cuts[1:])]
 
 
-def _lot(a, b, foot_y, far_y, side, wall, rng):
+def _lot(a, b, foot_y, far_y, side, wall, rng, sun):
     height = wall.height * rng.uniform(0.8, 1.25)
     lean = 0.035 * height   # relief displacement of a central-perspective image, kept small
     roof = box(a, min(foot_y, far_y) + side * lean, b, max(foot_y, far_y) + side * lean)
@@ -197,16 +234,16 @@ def _lot(a, b, foot_y, far_y, side, wall, rng):
     color = ROOF_RGB[rng.integers(len(ROOF_RGB))]
     lot = _Lot(roof, facade, foot_y, lean, height, color, wall.color, side > 0,
                bool(rng.random() < 0.3), [], [])
-    _roof_clutter(lot, side, rng)
+    _roof_clutter(lot, side, rng, sun)
     return lot
 
 
-def _roof_clutter(lot, side, rng):
+def _roof_clutter(lot, side, rng, sun):
     """Parapet, stair house, water tanks and AC units, with the shadows they cast on the roof."""
     inner = lot.roof.buffer(-0.22, join_style="mitre")
     lot.clutter.append((lot.roof.difference(inner), _scaled(lot.color, 1.15)))
     lot.clutter_shadows.append(inner.difference(affinity.translate(inner,
-                                                                   *SHADOW_STEP * PARAPET_H)))
+                                                                   *sun.step * PARAPET_H)))
     xa, _, xb, _ = inner.bounds
     near_y = lot.foot_y + side * (lot.lean + 1.2)    # keep clutter on the part inside the scene
     y_lo, y_hi = sorted((near_y, near_y + side * 14.0))
@@ -216,23 +253,23 @@ def _roof_clutter(lot, side, rng):
 
     if xb - xa > 6.0 and rng.random() < 0.6:
         x, y = spot(2.0)
-        _roof_object(lot, box(x - 1.2, y - 1.5, x + 1.2, y + 1.5), 2.6, _scaled(lot.color, 1.2))
+        _roof_object(lot, box(x - 1.2, y - 1.5, x + 1.2, y + 1.5), 2.6, _scaled(lot.color, 1.2), sun)
     for _ in range(rng.integers(0, 3)):
         x, y = spot(1.0)
         _roof_object(lot, Point(x, y).buffer(rng.uniform(0.45, 0.7), 24), 1.3,
-                     TANK_RGB[rng.integers(len(TANK_RGB))])
+                     TANK_RGB[rng.integers(len(TANK_RGB))], sun)
     for _ in range(rng.integers(0, 4)):
         x, y = spot(0.8)
-        _roof_object(lot, box(x - 0.45, y - 0.3, x + 0.45, y + 0.3), 0.6, (198, 198, 194))
+        _roof_object(lot, box(x - 0.45, y - 0.3, x + 0.45, y + 0.3), 0.6, (198, 198, 194), sun)
 
 
 def _scaled(rgb, factor):
     return tuple(min(255.0, factor * c) for c in rgb)
 
 
-def _roof_object(lot, geom, height, rgb):
+def _roof_object(lot, geom, height, rgb, sun):
     lot.clutter.append((geom, rgb))
-    lot.clutter_shadows.append(_prism_shadow(geom, height).difference(geom))
+    lot.clutter_shadows.append(_prism_shadow(geom, height, sun).difference(geom))
 
 
 def _footprint(lot):
@@ -241,15 +278,15 @@ def _footprint(lot):
     return affinity.translate(lot.roof, 0.0, -outward * lot.lean)
 
 
-def _prism_shadow(foot, height):
+def _prism_shadow(foot, height, sun=SUN_DEFAULT):
     """Ground shadow of a vertical prism standing on `foot`."""
-    return unary_union([foot, affinity.translate(foot, *SHADOW_STEP * height)]).convex_hull
+    return unary_union([foot, affinity.translate(foot, *sun.step * height)]).convex_hull
 
 
-def _car_shadow(foot, height):
+def _car_shadow(foot, height, sun):
     """A car's rounded body throws a shadow smaller and rounder than its box."""
     rounded = foot.buffer(-0.25).buffer(0.2)
-    return _prism_shadow(rounded, 0.8 * height).difference(foot)
+    return _prism_shadow(rounded, 0.8 * height, sun).difference(foot)
 
 
 def _crown(tree, rng):
@@ -274,16 +311,17 @@ def _crown_profile(harmonics, c, s):
     return np.clip(out, 0.6, 1.4)
 
 
-def _tree_shadow(tree, crown):
+def _tree_shadow(tree, crown, sun):
     """Crown shadow (the outline stretched along the sun, moved by its height) and trunk."""
-    angle = math.degrees(math.atan2(SHADOW_STEP[1], SHADOW_STEP[0]))
+    step = sun.step
+    angle = math.degrees(math.atan2(step[1], step[0]))
     centred = affinity.translate(crown.outline, -tree.x, -tree.y)
     along = affinity.rotate(centred, -angle, origin=(0, 0))
-    stretched = affinity.scale(along, 1.0 / math.sin(SUN_ELEVATION), 1.0, origin=(0, 0))
-    dx, dy = SHADOW_STEP * tree.crown_z
+    stretched = affinity.scale(along, 1.0 / math.sin(sun.elevation), 1.0, origin=(0, 0))
+    dx, dy = step * tree.crown_z
     crown_shadow = affinity.translate(affinity.rotate(stretched, angle, origin=(0, 0)),
                                       tree.x + dx, tree.y + dy)
-    top = SHADOW_STEP * (tree.crown_z - 0.5 * tree.crown_r)
+    top = step * (tree.crown_z - 0.5 * tree.crown_r)
     trunk = LineString([(tree.x, tree.y), (tree.x + top[0], tree.y + top[1])]).buffer(
         tree.trunk_r)
     return [crown_shadow, trunk]
@@ -304,8 +342,8 @@ def _pole_parts(layout, pole):
     return [(arm, 2), (head, 3), (Point(pole.x, pole.y).buffer(pole.radius, 16), 1)]
 
 
-def _pole_shadow(layout, pole):
-    top = SHADOW_STEP * pole.height
+def _pole_shadow(layout, pole, sun):
+    top = sun.step * pole.height
     shaft = LineString([(pole.x, pole.y), (pole.x + top[0], pole.y + top[1])]).buffer(
         pole.radius)
     return [shaft] + [affinity.translate(g, *top) for g in _pole_arm(layout, pole)]
@@ -479,7 +517,8 @@ def _render_window(plan, col0, row0, cols, rows):
     _cracks(plan, win, img)
     _contact_shadows(plan, win, img)
     for car, front in plan.cars:
-        _car(win, car, front, plan.grid.dx, img)
+        _car(win, car, front, plan.grid.dx, img, plan.sun.vec)
+    _people(plan, win, img)
     _cast_shadows(plan, win, f, img)
     _roofs(plan, win, f, img)
     _facades(plan, win, img)
@@ -489,30 +528,51 @@ def _render_window(plan, col0, row0, cols, rows):
     _apply_exposure(plan.exposure, win, img)
     out = _sensor(plan, win, img)
     p = plan.pad
-    return np.ascontiguousarray(out[p:p + rows, p:p + cols].transpose(2, 0, 1))
+    out = out[p:p + rows, p:p + cols]
+    if plan.look.jpeg_quality:
+        out = _jpeg(out, plan.look.jpeg_quality)
+    return np.ascontiguousarray(out.transpose(2, 0, 1))
+
+
+def _jpeg(rgb, quality):
+    """A JPEG round trip, as a drone's camera stores its images.
+
+    No chroma subsampling: every 8 × 8 block is then coded on its own, and tiles (whose origins
+    are multiples of 8 pixels) join without seams.
+    """
+    ok, buf = cv2.imencode(".jpg", np.ascontiguousarray(rgb[..., ::-1]),
+                           [cv2.IMWRITE_JPEG_QUALITY, int(quality),
+                            cv2.IMWRITE_JPEG_SAMPLING_FACTOR, cv2.IMWRITE_JPEG_SAMPLING_FACTOR_444])
+    return cv2.imdecode(buf, cv2.IMREAD_COLOR)[..., ::-1]
 
 
 def _ground(plan, win, f):
     """Asphalt, kerb, sidewalk tiles and tree pits, textured, as (H, W, 3) float32."""
     lay = plan.layout
-    d_main = (np.abs(win.ys - lay.road_y) - HALF_ROAD).astype(np.float32)[:, None]
-    d_side = np.full((1, win.xs.size), np.inf, np.float32)
-    for cx in lay.intersections:
-        d_side = np.minimum(d_side, (np.abs(win.xs - cx) - HALF_ROAD).astype(np.float32))
-    d = np.minimum(d_main, d_side)     # signed distance to the kerb line, negative on the road
-    road = d <= 0
-    kerb = (d > 0) & (d <= KERB_W)
-    mat = np.full(d.shape, PAVER, np.uint8)
+    if lay.free_road is not None:
+        road, kerb, grime = _free_masks(lay, win)
+        wear = np.ones(road.shape, np.float32)
+    else:
+        d_main, d_side = _kerb_distances(lay, win)
+        d = np.minimum(d_main, d_side)  # signed distance to the kerb line, negative on the road
+        road = d <= 0
+        kerb = (d > 0) & (d <= KERB_W)
+        grime = (d > -0.03) & road
+        wear = _lane_wear(lay, win, d_main)
+    mat = np.full(road.shape, PAVER, np.uint8)
     mat[road] = ASPHALT
     mat[kerb] = KERB
     mat[burn(win.grid, [(g, 1) for g in plan.pits]) > 0] = SOIL
     local = _paver_tone(plan, win)
-    np.copyto(local, _asphalt_tone(plan, win, f, d_main), where=road)
-    r, c, tone = _kerb_tone(win, d_main, d_side, kerb)
-    local[r, c] = tone
-    local[(d > -0.03) & road] *= 0.62        # grime along the kerb's foot
+    np.copyto(local, _asphalt_tone(plan, win, f, wear), where=road)
+    if lay.free_road is not None:
+        local[kerb] = 0.95
+    else:
+        r, c, tone = _kerb_tone(win, d_main, d_side, kerb)
+        local[r, c] = tone
+    local[grime] *= 0.62        # grime along the kerb's foot
     local *= _surface_tone(plan, f)
-    rgb = np.take(GROUND_RGB, mat, axis=0)
+    rgb = np.take(plan.ground_rgb, mat, axis=0)
     rgb *= local[..., None]
     return rgb
 
@@ -528,11 +588,39 @@ def _surface_tone(plan, f):
     return tone
 
 
-def _asphalt_tone(plan, win, f, d_main):
+def _kerb_distances(lay, win):
+    """Signed distances to the main road's kerb (column) and to the side roads' (row or
+    full window, when a side road stops at the main road)."""
+    h = lay.half_road
+    d_main = (np.abs(win.ys - lay.road_y) - h).astype(np.float32)[:, None]
+    d_side = np.full((1, win.xs.size), np.inf, np.float32)
+    for k, cx in enumerate(lay.intersections):
+        ds = (np.abs(win.xs - cx) - h).astype(np.float32)[None, :]
+        if lay.arm_spans:
+            lo, hi = lay.arm_spans[k]
+            ds = np.where(((win.ys >= lo) & (win.ys <= hi))[:, None], ds, np.float32(np.inf))
+        d_side = np.minimum(d_side, ds)
+    return d_main, d_side
+
+
+def _free_masks(lay, win):
+    """Road, kerb and kerb-foot masks of a free layout's paved polygon."""
+    road = burn(win.grid, [(lay.free_road, 1)]) > 0
+    kerb = (burn(win.grid, [(lay.free_road.buffer(KERB_W), 1)]) > 0) & ~road
+    inner = burn(win.grid, [(lay.free_road.buffer(-0.03), 1)]) > 0
+    return road, kerb, road & ~inner
+
+
+def _lane_wear(lay, win, d_main):
+    """Oil down the lanes and polished wheel paths, across the main road and the side roads."""
+    return np.where(d_main <= 0, _lane_profile(win.ys - lay.road_y, lay)[:, None],
+                    _side_lanes(lay, win.xs)[None, :]).astype(np.float32)
+
+
+def _asphalt_tone(plan, win, f, wear):
     """Lane wear (oil down the lanes, polished wheel paths), repairs and their sealed edges."""
     lay = plan.layout
-    wear = np.where(d_main <= 0, _lane_profile(win.ys - lay.road_y)[:, None],
-                    _side_lanes(lay, win.xs)[None, :]).astype(np.float32)
+    wear = np.array(wear, np.float32)
     wear -= 1
     wear *= 0.3 + 1.4 * f.mid
     wear += 1
@@ -547,11 +635,11 @@ def _asphalt_tone(plan, win, f, d_main):
     return wear
 
 
-def _lane_profile(offset):
+def _lane_profile(offset, lay):
     """Tone across a road at `offset` metres from its centre line."""
     out = np.ones_like(offset)
-    for lane in (-1.5, -0.5, 0.5, 1.5):
-        t = offset - lane * LANE_W
+    for k in range(2 * lay.lanes):
+        t = offset - (k + 0.5 - lay.lanes) * lay.lane_w
         out -= 0.09 * _bump(t / 0.45)
         out += 0.035 * (_bump((t - 0.85) / 0.3) + _bump((t + 0.85) / 0.3))
     return out
@@ -561,7 +649,7 @@ def _side_lanes(layout, xs):
     nearest = np.full(xs.shape, 1e3)
     for cx in layout.intersections:
         nearest = np.where(np.abs(xs - cx) < np.abs(nearest), xs - cx, nearest)
-    return _lane_profile(nearest)
+    return _lane_profile(nearest, layout)
 
 
 def _bump(t):
@@ -594,9 +682,10 @@ def _joints(t, period, width, depth):
 def _kerb_tone(win, d_main, d_side, kerb):
     """Kerb stones, 1 m long, with a shadowed back edge: tone at the kerb pixels."""
     r, c = np.nonzero(kerb)
-    nearer_main = d_main[r, 0] <= d_side[0, c]
+    side = np.broadcast_to(d_side, kerb.shape)[r, c]
+    nearer_main = d_main[r, 0] <= side
     tone = _joints(np.where(nearer_main, win.xs[c], win.ys[r]), 1.0, 0.012, 0.4)
-    tone[np.minimum(d_main[r, 0], d_side[0, c]) > KERB_W - 0.025] *= 0.75
+    tone[np.minimum(d_main[r, 0], side) > KERB_W - 0.025] *= 0.75
     return r, c, tone
 
 
@@ -624,7 +713,7 @@ def _contact_shadows(plan, win, img):
     img[r, c] *= (1 - ao[r, c] * np.float32(0.55 / 255))[:, None]
 
 
-def _car(win, car, front, cell, img):
+def _car(win, car, front, cell, img, sun):
     """A car seen from above: body colour, glass, lights, mirrors and a sun highlight."""
     ext = 0.5 * math.hypot(car.length, car.width) + 0.3
     sl = _slices(win, (car.cx - ext, car.cy - ext, car.cx + ext, car.cy + ext))
@@ -640,7 +729,7 @@ def _car(win, car, front, cell, img):
                        (np.abs(u - 0.3 * half_l) < 0.06) & (ab > 0.9) & (ab < 1.18))  # mirrors
     if not alpha.any():
         return
-    sun_v = -SUN[0] * sh + SUN[1] * ch          # sun's side across the car
+    sun_v = -sun[0] * sh + sun[1] * ch          # sun's side across the car
     shoulder = np.clip((ab - 0.84) / 0.16, 0, 1)
     tone = 1 - 0.4 * shoulder * np.where(b * sun_v > 0, 0.3, 1.0)
     tone = tone * (1 - 0.3 * np.clip((a - 0.8) / 0.2, 0, 1)
@@ -759,13 +848,24 @@ def _tree_crown(plan, win, crown, f, img):
     if not alpha.any():
         return
     q = np.minimum(d / edge, 1.0)
-    lam = np.clip(0.8 * (dx * SUN[0] + dy * SUN[1]) / edge + np.sqrt(1 - q * q) * SUN[2], 0, 1)
+    sun = plan.sun.vec
+    lam = np.clip(0.8 * (dx * sun[0] + dy * sun[1]) / edge + np.sqrt(1 - q * q) * sun[2], 0, 1)
     shade = (0.3 + 0.75 * lam) * np.clip(0.35 + 1.1 * clump, 0.2, None)
     shade *= 1 + 0.08 * f.grain[sl]
     rgb = crown.color * shade[..., None].astype(np.float32)
     rgb += ((lam * clump) ** 2 * 26)[..., None].astype(np.float32) * np.float32((1.0, 1.0, 0.2))
     view = img[sl]
     view += alpha[..., None] * (rgb - view)
+
+
+def _people(plan, win, img):
+    """Pedestrians from above: a head and shoulders, a blob of clothing colour."""
+    if not plan.people:
+        return
+    ids = burn(win.grid, [(g, i + 1) for i, (g, _) in enumerate(plan.people)])
+    r, c = np.nonzero(ids)
+    table = np.array([(0, 0, 0)] + [rgb for _, rgb in plan.people], np.float32)
+    img[r, c] = table[ids[r, c]]
 
 
 def _poles(plan, win, img):
@@ -800,6 +900,10 @@ def _sensor(plan, win, img):
     img[..., 0] += noise + chroma
     img[..., 1] += noise
     img[..., 2] += noise - 1.3 * chroma
+    look = plan.look
+    if look.gain != 1.0 or look.white_balance != (1.0, 1.0, 1.0):
+        img *= np.float32(look.gain) * np.asarray(look.white_balance, np.float32)
     img8 = cv2.convertScaleAbs(img)              # values are >= 0: a saturating round to uint8
-    r = int(math.ceil(3 * OPTICS_SIGMA_PX))
-    return cv2.GaussianBlur(img8, (2 * r + 1, 2 * r + 1), OPTICS_SIGMA_PX)
+    sigma = look.blur_px
+    r = int(math.ceil(3 * sigma))
+    return cv2.GaussianBlur(img8, (2 * r + 1, 2 * r + 1), sigma)

@@ -2,6 +2,7 @@
 
 Files (names fixed, so tests, the demo and the bench find them):
   markings_truth.gpkg      marking polygons with their class (the vector truth)
+  other_paint.gpkg         paint of no class (give-way teeth, stall lines, hatching, ghosts)
   ortho.tif                UAV RGB orthophoto
   pointcloud.laz           MLS drive, misaligned by a known affine (+ optional drift)
   truth_transform.json     the affine that maps the point cloud back onto the ortho
@@ -22,11 +23,13 @@ from ..progress import NO_PROGRESS
 from ..raster_io import crs_wkt as to_wkt
 from ..transform import Affine, write_transform_json
 from ..vector_io import write_layer
-from .layout import make_layout
+from .layout import DEPTH, make_layout
 from .lidar import simulate_drive
 from .ortho import render_ortho
+from .style import LAYOUTS, Style, check_layout, draw_style
 
-FILES = {"markings": "markings_truth.gpkg", "ortho": "ortho.tif", "pointcloud": "pointcloud.laz",
+FILES = {"markings": "markings_truth.gpkg", "other_paint": "other_paint.gpkg",
+         "ortho": "ortho.tif", "pointcloud": "pointcloud.laz",
          "truth": "truth_transform.json", "control_points": "control_points.gpkg",
          "points": "control_points.points", "scene": "scene.json"}
 
@@ -49,15 +52,53 @@ class SceneParams:
     shift: tuple = None             # (dx, dy) metres
     rotation_deg: float = None
     scale: float = None
+    # the world's variety (style.py): off, the demo's one style; on, drawn per seed
+    randomize: bool = False
+    layout: str = None              # a name of style.LAYOUTS, "random", or None (four_way)
+    width: float = None             # metres across the main road (None: 64)
+    # affine parts beyond a similarity (None: 0, or drawn when randomize is on)
+    aniso_max_ppm: float = None     # largest |scale_x − scale_y|, ppm
+    shear_max: float = None         # largest shear k of A = R·[[sx, k], [0, sy]]
+    scale_xy: tuple = None          # fixed (scale_x, scale_y) instead of a draw
+    shear: float = None             # fixed shear
 
     @classmethod
     def test(cls, seed=0, **kw):
         """A unit-test scene: seconds to make, a few hundred thousand points."""
         return cls(**{"seed": seed, "length": 40.0, "cell": 0.04, "density": 300.0, **kw})
 
+    def style(self):
+        """The Style this scene is drawn with."""
+        if self.randomize:
+            return draw_style(self.seed, self.layout or "random")
+        if self.layout in (None, "four_way"):
+            return Style()
+        if self.layout == "random":
+            rng = np.random.default_rng([self.seed, 1315])
+            return Style(layout=LAYOUTS[rng.integers(len(LAYOUTS))])
+        return Style(layout=check_layout(self.layout))
+
+
+RANDOM_ANISO_PPM = 2000.0           # randomized scenes: x and y scales differ up to 2 per mille
+RANDOM_SHEAR = 0.002                # and shear up to 0.002 (0.11°)
+
+
+def random_scene_params(seed, **overrides):
+    """A randomized scene: layout, marking standard, surface, occluders, sensors and an affine
+    misalignment all drawn from the seed. 40 × 40 m at 2 cm unless overridden, e.g.
+    random_scene_params(3, layout="four_way", rotation_max=30.0, shift_max=3.0)."""
+    base = {"seed": seed, "randomize": True, "layout": "random", "length": 40.0, "width": 40.0,
+            "cell": 0.02, "density": 2000.0}
+    return SceneParams(**{**base, **overrides})
+
 
 def misalignment(params, center):
-    """The POS error drawn from the seed: true (ortho) coordinates → point-cloud coordinates."""
+    """The POS error drawn from the seed: true (ortho) coordinates → point-cloud coordinates.
+
+    A similarity (shift, rotation, scale) unless the parameters ask for different x and y
+    scales or shear (aniso_max_ppm, shear_max, scale_xy, shear; randomize draws them): then
+    the affine A = R(θ)·[[sx, k], [0, sy]] about the scene centre, as Affine.decompose reads it.
+    """
     rng = np.random.default_rng([params.seed, 1])
     heading = rng.uniform(0, 2 * math.pi)
     length = params.shift_max * rng.uniform(0.5, 1.0)
@@ -67,7 +108,38 @@ def misalignment(params, center):
     tx, ty = params.shift if params.shift is not None else drawn[:2]
     rotation = params.rotation_deg if params.rotation_deg is not None else drawn[2]
     scale = params.scale if params.scale is not None else drawn[3]
-    return Affine.similarity(scale, rotation, tx, ty, about=center)
+    sx, sy, k = _anisotropy(params, scale)
+    if (sx, sy, k) == (scale, scale, 0.0):
+        return Affine.similarity(scale, rotation, tx, ty, about=center)
+    return _affine(sx, sy, k, rotation, tx, ty, center)
+
+
+def _anisotropy(params, scale):
+    """(scale_x, scale_y, shear): the scale split between the axes, and the shear."""
+    rng = np.random.default_rng([params.seed, 3])   # its own stream: the draws above stay put
+    aniso = params.aniso_max_ppm
+    shear_max = params.shear_max
+    if aniso is None:
+        aniso = RANDOM_ANISO_PPM if params.randomize else 0.0
+    if shear_max is None:
+        shear_max = RANDOM_SHEAR if params.randomize else 0.0
+    split = rng.uniform(-0.5, 0.5) * aniso * 1e-6
+    sx, sy = (scale * (1 + split), scale * (1 - split)) if aniso else (scale, scale)
+    k = float(rng.uniform(-1, 1) * shear_max) if shear_max else 0.0
+    if params.scale_xy is not None:
+        sx, sy = (float(v) for v in params.scale_xy)
+    if params.shear is not None:
+        k = float(params.shear)
+    return sx, sy, k
+
+
+def _affine(sx, sy, k, rotation_deg, tx, ty, about):
+    r = math.radians(rotation_deg)
+    rot = np.array([[math.cos(r), -math.sin(r)], [math.sin(r), math.cos(r)]])
+    lin = rot @ np.array([[sx, k], [0.0, sy]])
+    c = np.asarray(about, float)
+    off = c - lin @ c + (tx, ty)
+    return Affine.from_matrix(np.column_stack([lin, off]))
 
 
 def generate_scene(folder, params=None, progress=NO_PROGRESS):
@@ -76,13 +148,16 @@ def generate_scene(folder, params=None, progress=NO_PROGRESS):
     os.makedirs(folder, exist_ok=True)
     paths = {k: os.path.join(folder, v) for k, v in FILES.items()}
     wkt = to_wkt(params.crs)
-    layout = make_layout(params.seed, params.length, tuple(params.origin))
+    style = params.style()
+    layout = make_layout(params.seed, params.length, tuple(params.origin), style=style,
+                         depth=params.width or DEPTH)
     x0, y0, x1, y1 = layout.bounds
     mis = misalignment(params, ((x0 + x1) / 2, (y0 + y1) / 2))
     truth = mis.inverse()
 
     progress.step(0.0)
-    _write_markings(paths["markings"], layout, wkt)
+    _write_markings(paths["markings"], layout.markings, wkt)
+    _write_markings(paths["other_paint"], layout.other_paint, wkt)
     render_ortho(layout, paths["ortho"], params.cell, wkt, params.seed, progress.sub(0.02, 0.4))
     drive = simulate_drive(layout, paths["pointcloud"], mis, wkt, params.density, params.seed,
                            progress.sub(0.4, 0.97), drift=params.drift_per_100m)
@@ -91,17 +166,27 @@ def generate_scene(folder, params=None, progress=NO_PROGRESS):
     write_points_file(paths["points"], points, wkt)
     write_transform_json(paths["truth"], truth, params.crs, source="synthetic scene truth",
                          seed=params.seed, drift_per_100m=list(params.drift_per_100m))
-    write_json(paths["scene"], {"params": asdict(params), "files": FILES,
-                                "misalignment": mis.to_dict(params.crs), "pointcloud": drive},
-               default=float)
+    write_json(paths["scene"], {"params": asdict(params), "files": FILES, "style": asdict(style),
+                                "misalignment": mis.to_dict(params.crs,
+                                                            decomposition=mis.decompose()),
+                                "pointcloud": drive},
+               default=_plain)
     progress.set(1.0)
     return paths
 
 
-def _write_markings(path, layout, wkt):
-    fields = [("class_id", int), ("class_name", str), ("wear", float), ("paint", str)]
-    feats = ((m.geometry, {"class_id": m.class_id, "class_name": BY_ID[m.class_id].name,
-                           "wear": m.wear, "paint": m.color}) for m in layout.markings)
+def _plain(value):
+    """JSON for what json does not know: numpy numbers, tuples of them."""
+    return float(value) if np.isscalar(value) else list(value)
+
+
+def _write_markings(path, markings, wkt):
+    fields = [("class_id", int), ("class_name", str), ("wear", float), ("paint", str),
+              ("kind", str), ("contrast", float)]
+    feats = ((m.geometry, {"class_id": m.class_id,
+                           "class_name": BY_ID[m.class_id].name if m.class_id else "other_paint",
+                           "wear": m.wear, "paint": m.color, "kind": m.kind,
+                           "contrast": m.contrast}) for m in markings)
     write_layer(path, "markings", "Polygon", fields, feats, wkt)
 
 
