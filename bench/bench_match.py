@@ -7,13 +7,13 @@ original}: matches, share correct (error ≤ 5 cm and ≤ 10 cm once the target 
 the truth transform), correct matches per matched window (1024² cells = 20 × 20 m) and time
 per window pair. The semantic rasters are the truth markings burned on each grid (see
 tests/core/match_scenes.py), so matching is measured on its own; one more row uses the
-classical segmentation of core/segment instead. Unless said otherwise rows run with the
-rotation search off (coarse alignment at 0° only); "raw" rows have the consistency gate off.
+classical segmentation of core/segment instead. Every row runs with the defaults (the
+whole-overlap alignment over ±30° and 3 m first); "raw" rows have the consistency gate off.
 
 Part "grid": the paper's Table 7 — rotation 0, 5, 10, 15, 20, 30° × scale 1.0 … 0.6 (the
 target raster's cell is the reference's / scale) on 4 cm test scenes; share of the default
-method's matches within 10 cm (and within two common cells), each cell a fresh scene. The
-largest expected offset is set to what the rotation makes at the scene's edge, plus 0.5 m.
+method's matches within 10 cm (and within two common cells), each cell a fresh scene, with
+the default prior (3 m at the centre of the data, ±30°), which covers every rotation.
 
 The bench lowers its own priority (nice 10): the machine's two cores are shared. Timings are
 wall-clock under whatever else runs; the load average is printed with them.
@@ -31,7 +31,6 @@ from semantic_registration.core.match.methods import make_method
 from semantic_registration.core.match.render import Side
 from semantic_registration.core.match.sources import RasterSource
 from semantic_registration.core.match.views import View, common_grid, plan_windows
-from semantic_registration.core.raster_io import raster_grid
 from semantic_registration.core.segment import segment_markings
 from semantic_registration.core.synthetic.scene import SceneParams
 from semantic_registration.core.transform import read_transform_json
@@ -41,10 +40,9 @@ CACHE = "/tmp/semreg-bench-match"
 ROTATIONS = (0, 5, 10, 15, 20, 30)
 SCALES = (1.0, 0.9, 0.8, 0.7, 0.6)
 METHOD_ROWS = [  # (label, keyword arguments)
-    ("xfeat_lighterglue, default (±30° search)", {}),
-    ("xfeat_lighterglue", {"max_rotation": 0}),
-    ("xfeat_lighterglue raw", {"max_rotation": 0, "consistency": 0}),
-    ("aliked_lightglue", {"method": "aliked_lightglue", "max_rotation": 0}),
+    ("xfeat_lighterglue (default)", {}),
+    ("xfeat_lighterglue raw", {"consistency": 0}),
+    ("aliked_lightglue", {"method": "aliked_lightglue"}),
     ("sift_flann", {"method": "sift_flann"}),
     ("sift_flann raw", {"method": "sift_flann", "consistency": 0}),
     ("rootsift_flann", {"method": "rootsift_flann"}),
@@ -141,7 +139,7 @@ def _methods_part(cache):
             runs = [_run(p, match_on=match_on, **kw) for p in used]
             rows.append((label, match_on, len(used), _mean(runs)))
             _print_row(rows[-1])
-    segmented = [_run(p, semantic=_segmented(p), max_rotation=0) for p in scenes]
+    segmented = [_run(p, semantic=_segmented(p)) for p in scenes]
     rows.append(("xfeat_lighterglue, classical segmentation", "semantic", len(scenes),
                  _mean(segmented)))
     _print_methods(rows)
@@ -205,7 +203,7 @@ def _grid_part(cache):
             params = SceneParams.test(seed=3, rotation_deg=float(rot), shift=(0.5, -0.3),
                                       scale=1.0)
             paths = _scene(cache, f"grid_r{rot}_s{scale}", params, target_cell=0.04 / scale)
-            r = _run(paths, max_offset=_offset_bound(paths))
+            r = _run(paths)
             cells[(rot, scale)] = r
             print(f"  rotation {rot}°, scale {scale}: {r['matches']} matches, "
                   f"{r['ok10']:.0%} ≤ 10 cm, rotation found {r['rotation_deg']:.1f}°, "
@@ -214,14 +212,6 @@ def _grid_part(cache):
     _print_grid(cells, "ok2cells", "share within two common cells")
     _print_grid(cells, "matches", "matches")
     return [{"rotation": k[0], "scale": k[1], **v} for k, v in cells.items()]
-
-
-def _offset_bound(paths):
-    """The largest distance the truth moves a corner of the target raster, + 0.5 m."""
-    x0, y0, x1, y1 = raster_grid(paths["intensity"]).bounds
-    xs, ys = np.array([x0, x1, x1, x0]), np.array([y0, y0, y1, y1])
-    tx, ty = paths["truth_affine"].apply(xs, ys)
-    return max(3.0, float(np.hypot(tx - xs, ty - ys).max()) + 0.5)
 
 
 def _print_grid(cells, key, title):

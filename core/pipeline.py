@@ -131,7 +131,8 @@ def _register(ortho, ortho_grid, pointclouds, folder, params, progress):
     if params.refine:
         fit, refinement = run.stage("refine", 0.03, lambda p: refine_fit(
             fit, kept, paths["ortho_semantic"], paths["intensity_semantic"],
-            coverage=paths["intensity"], cell=cell, progress=p))
+            coverage=paths["intensity"], cell=cell,
+            search=alignment.search if alignment else None, progress=p))
         run.summaries["refine"] = refinement
     verification = run.stage("verify", 0.01, lambda p: verify(
         fit.transform, alignment, kept, refinement))

@@ -25,12 +25,15 @@ from .transform import Affine
 OK, DOUBTFUL, FAILED = "ok", "doubtful", "failed"
 FAIL_AMBIGUITY = 0.97     # another alignment explains the markings as well as this one
 DOUBT_AMBIGUITY = 0.9     # ... almost as well
+CONTRARY = 1.05          # a group prefers the alternative by this much: the groups disagree
+MIN_EVIDENCE = 0.2        # a group whose markings agree less under the best says nothing
 FAIL_RELATIVE = 0.8       # the transform explains the markings this much worse than the best
 DOUBT_AGREEMENT = 0.3     # the markings agree this poorly under it
 MIN_MARKINGS = 2          # distinct markings that must hold kept matches
 MATCHES_PER_MARKING = 2
 MARKING_GAP = 0.6         # m: paint closer than this is one marking (a crossing's stripes)
 MIN_ALIGNED_SHARE = 0.5   # of the refinement's windows with markings on both sides
+MAX_SCALE_ERROR = 0.01    # both rasters are georeferenced: a scale off by more is a false fit
 
 
 def verify(transform, alignment, kept, refinement=None):
@@ -51,10 +54,13 @@ def verify(transform, alignment, kept, refinement=None):
     departure = _departure(transform, alignment.transform, search)
     ambiguity = _ambiguity(alignment)
     backing = support(kept, search)
-    block = {"agreement": agreement, "best_alignment_agreement": best_agreement,
+    edge = _at_prior_edge(alignment)
+    parts = transform.decompose()
+    block = {"scale": [parts["scale_x"], parts["scale_y"]],
+             "agreement": agreement, "best_alignment_agreement": best_agreement,
              "departure_m": departure, "tolerance_m": search.tolerance,
              "alternative_m": search.alternative_distance,
-             "ambiguity": ambiguity, "support": backing,
+             "ambiguity": ambiguity, "prior_edge": edge, "support": backing,
              "areas": _areas(refinement), "search": alignment.summary()}
     failed, doubts = _judge(block)
     verdict = FAILED if failed else DOUBTFUL if doubts else OK
@@ -74,16 +80,29 @@ def _judge(b):
         failed.append(f"the markings agree less under the transform ({agreement:.2f}) than "
                       f"under the best alignment of the overlap "
                       f"({b['best_alignment_agreement']:.2f})")
+    if b["prior_edge"]:
+        doubts.append(f"the best alignment lies at the edge of the prior ({b['prior_edge']}): "
+                      "the point cloud may be off by more than MAX_OFFSET / MAX_ROTATION allow")
+    off = max(abs(v - 1.0) for v in b["scale"])
+    if off > MAX_SCALE_ERROR:
+        failed.append(f"the transform scales by {off:.1%}, more than a georeferenced point "
+                      f"cloud can be off ({MAX_SCALE_ERROR:.0%}): the matches are wrong")
     amb = b["ambiguity"]
     if amb is not None:
         how = "as well" if amb["ratio"] >= FAIL_AMBIGUITY else "almost as well"
         said = (f"another alignment {amb['distance_m']:.2f} m / {amb['rotation_deg']:.2f}° "
-                f"away explains the markings {how} (score {amb['ratio']:.2f} of the best): "
-                "the markings repeat without enough others to tell the repeats apart")
+                f"away explains every group of markings {how} (the one that best tells them "
+                f"apart scores {amb['ratio']:.2f} of the best): the markings repeat without "
+                "enough others to tell the repeats apart")
         if amb["ratio"] >= FAIL_AMBIGUITY:
             failed.append(said)
         elif amb["ratio"] >= DOUBT_AMBIGUITY:
             doubts.append(said)
+        elif amb["contrary"] >= CONTRARY:
+            doubts.append(f"the markings disagree on the alignment: "
+                          f"{max(amb['by_group'], key=amb['by_group'].get)} prefer another "
+                          f"alignment {amb['distance_m']:.2f} m / {amb['rotation_deg']:.2f}° "
+                          "away")
     if agreement < DOUBT_AGREEMENT:
         doubts.append(f"the markings of the two sensors agree poorly under the transform "
                       f"(normalised correlation {agreement:.2f})")
@@ -104,28 +123,45 @@ def _departure(transform, best, search):
     onto a wrong repeat differs in shift or rotation, not in scale."""
     scale = math.sqrt(abs(transform.a * transform.d - transform.b * transform.c))
     best = Affine.similarity(scale, about=best.apply(*search.centre)).compose(best)
-    x0, y0, x1, y1 = _data_bounds(search)
+    x0, y0, x1, y1 = search.data_bounds
     gx, gy = np.meshgrid(np.linspace(x0, x1, 9), np.linspace(y0, y1, 9))
     a, b = np.array(transform.apply(gx, gy)), np.array(best.apply(gx, gy))
     return float(np.hypot(*(a - b)).max())
 
 
-def _data_bounds(search):
-    _, tgt = search.level("fine")
-    rows = np.flatnonzero((tgt.coverage > 0.5).any(axis=1))
-    cols = np.flatnonzero((tgt.coverage > 0.5).any(axis=0))
-    if len(rows) == 0:
-        return tgt.grid.bounds
-    x0, y1 = tgt.grid.to_map(cols[0], rows[0])
-    x1, y0 = tgt.grid.to_map(cols[-1] + 1, rows[-1] + 1)
-    return float(x0), float(y0), float(x1), float(y1)
+def _at_prior_edge(alignment):
+    """Which bound of the prior the best alignment touches ("" when none): a truth beyond
+    the prior shows as a best hypothesis pressed against it."""
+    s, best = alignment.search, alignment.best
+    edges = []
+    if s.max_offset and math.hypot(*best.shift) > s.max_offset - s.fine_cell:
+        edges.append(f"a shift of {math.hypot(*best.shift):.2f} m of {s.max_offset:g} m")
+    if s.max_rotation and abs(best.angle) > s.max_rotation - s.coarse_step:
+        edges.append(f"a rotation of {best.angle:.2f}° of ±{s.max_rotation:g}°")
+    return " and ".join(edges)
 
 
 def _ambiguity(alignment):
+    """How well the best distinct alternative explains the markings, group by group.
+
+    A repeated pattern (a crossing's stripes) scores almost as well one period off, and so
+    does all the paint, which the pattern dominates; other markings (a stop line's ends, edge
+    lines, arrows) tell the two apart. So the alternative is judged by the group that
+    separates them best (`ratio`: its score over the best's), among the groups whose markings
+    agree at all under the best; `contrary`, the largest ratio, shows a group that prefers
+    the alternative (the groups then disagree)."""
     alt, best = alignment.alternative, alignment.best
     if alt is None or best.score <= 0:
         return None
-    return {"ratio": alt.score / best.score,
+    search = alignment.search
+    at_best = search.score(alignment.transform)
+    at_alt = search.score(alt.affine(search.centre))
+    ratios = {g: at_alt[g] / v for g, v in at_best.items()
+              if g != "overall" and v >= MIN_EVIDENCE}
+    if not ratios:
+        return None
+    return {"ratio": min(ratios.values()), "contrary": max(ratios.values()),
+            "overall_ratio": alt.score / best.score, "by_group": ratios,
             "distance_m": math.hypot(alt.shift[0] - best.shift[0], alt.shift[1] - best.shift[1]),
             "rotation_deg": alt.angle - best.angle,
             "alternative": {"rotation_deg": alt.angle, "shift": list(alt.shift),

@@ -102,13 +102,14 @@ class EstimateTransformAlgorithm(SemregAlgorithm):
         if all(semantic):
             coverage = optional_raster_file(self, parameters, "TARGET", context)
             progress = progress_for(feedback)
+            alignment = self._alignment(parameters, context, semantic, coverage,
+                                        progress.sub(0.0, 0.5), feedback)
             fit, refinement = refine_fit(fit, matches, *semantic, coverage=coverage,
-                                         progress=progress.sub(0.0, 0.5))
+                                         search=alignment.search if alignment else None,
+                                         progress=progress.sub(0.5, 1.0))
             feedback.pushInfo(refinement.get("note") or
                               f"refined on {refinement['aligned']} windows: the transform "
                               f"moved by up to {refinement['change']:.4f} m")
-            alignment = self._alignment(parameters, context, semantic, coverage,
-                                        progress.sub(0.5, 1.0), feedback)
         verification = verify(fit.transform, alignment, matches,
                               refinement if all(semantic) else None)
         for reason in verification["reasons"]:

@@ -2,12 +2,18 @@
 
 usage: demo_summary.py SCENE_FOLDER RUN_FOLDER
 """
+import json
 import sys
+from pathlib import Path
 
 from semantic_registration.core.synthetic.evaluate import run_errors
 
 
 def main(scene, run):
+    v = json.loads((Path(run) / "transform.json").read_text())["verification"]
+    print(f"demo: verification {v['verdict']} (markings agree {v['agreement']['overall']:.2f}; "
+          f"kept matches on {v['support']['markings']} distinct markings)"
+          + "".join(f"\n  {r}" for r in v["reasons"]))
     e = run_errors(scene, run)
     check = e["check"]
     print(f"demo: check-point RMSE {check['rmse_2d'] * 100:.1f} cm over {check['n']} points "

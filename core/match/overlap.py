@@ -43,6 +43,7 @@ SAME_CELLS, SAME_M = 4.0, 0.25   # hypotheses closer than this (and 4 fine cells
 # an alternative farther than this (and 3 fine cells) is another hypothesis, not the best one's
 # broad peak: less than a crossing's period (0.8–1.4 m), more than a weak rotation moves
 ALTERNATIVE_CELLS, ALTERNATIVE_M = 3.0, 0.6
+POLISH_CRITERIA = (cv2.TERM_CRITERIA_EPS | cv2.TERM_CRITERIA_COUNT, 60, 1e-5)
 
 
 @dataclass(frozen=True)
@@ -184,6 +185,18 @@ class OverlapSearch:
         """Map distance beyond which a hypothesis is an alternative to the best."""
         return max(ALTERNATIVE_CELLS * self.fine_cell, ALTERNATIVE_M)
 
+    @property
+    def data_bounds(self):
+        """Map bounds of the target's data (its coverage at the fine level)."""
+        _, tgt = self.level("fine")
+        box = _support(tgt.coverage > 0.5)
+        if box is None:
+            return tgt.grid.bounds
+        r0, r1, c0, c1 = box
+        x0, y1 = tgt.grid.to_map(c0, r0)
+        x1, y0 = tgt.grid.to_map(c1, r1)
+        return float(x0), float(y0), float(x1), float(y1)
+
     def require_paint(self):
         """Raise RefusedError naming the side(s) with too little paint to align on."""
         short = [(side, areas[ALL], path) for (side, areas), path in
@@ -206,6 +219,11 @@ class OverlapSearch:
     def run(self, progress=NO_PROGRESS):
         """(best Hypothesis, best distinct alternative or None, all refined candidates)."""
         coarse = self._coarse(progress)
+        if not coarse:
+            raise RefusedError("the markings of the two sensors meet nowhere within the prior "
+                               f"(±{self.max_offset:g} m, ±{self.max_rotation:g}°); raise "
+                               "MAX_OFFSET or MAX_ROTATION if the point cloud may be off by "
+                               "more")
         refined = [self._refine(h) for h in coarse]
         refined.sort(key=lambda h: -h.score)
         best = refined[0]
@@ -222,7 +240,7 @@ class OverlapSearch:
         step = math.degrees(cell / max(self.reach, cell))
         n = max(1, math.ceil(self.max_rotation / step - 1e-9)) if self.max_rotation > 0 else 0
         angles = np.linspace(-n * step, n * step, 2 * n + 1) if n else np.zeros(1)
-        self.coarse_step = step if n else 0.0
+        self.coarse_step = step       # the fine level refines within it, even with no search
         reach = max(1, math.ceil(self.max_offset / cell))
         found = []
         for k, angle in enumerate(angles):
@@ -306,6 +324,28 @@ class OverlapSearch:
                               0.0)
         return (total / len(groups)).astype(np.float32)
 
+    def polish(self, transform):
+        """`transform` adjusted (as an affine) so that all the paint of both sensors meets
+        at the fine level, by ECC over the whole overlap; None when ECC does not converge.
+        A fit from a few matches on two markings can be off by decimetres at the far end of
+        the data; every marking of the overlap pins it."""
+        ref, tgt = self.level("fine")
+        view = View(ref.grid, transform.inverse())
+        moving = view.warp(tgt.groups[ALL], tgt.grid)
+        mask = (view.warp(tgt.coverage, tgt.grid) > 0.5).astype(np.uint8)
+        warp = np.eye(2, 3, dtype=np.float32)
+        try:
+            _, warp = cv2.findTransformECC(ref.groups[ALL], moving, warp, cv2.MOTION_AFFINE,
+                                           POLISH_CRITERIA, mask, 5)
+        except cv2.error:
+            return None
+        # warp: reference pixel → where the target seen through `transform` shows it
+        g = ref.grid
+        pixel = np.array([[g.dx, 0, g.x0 + 0.5 * g.dx], [0, -g.dy, g.y0 - 0.5 * g.dy],
+                          [0, 0, 1]])
+        shown = pixel @ np.vstack([warp, [0, 0, 1]]) @ np.linalg.inv(pixel)
+        return Affine.from_matrix(np.linalg.inv(shown)).compose(transform)
+
     def score(self, transform):
         """Per voting group and overall, the normalised correlation of both sensors'
         markings under `transform` (target → reference), at the fine level."""
@@ -379,6 +419,10 @@ def _peaks(surface, reach, cell, max_offset, count):
     dx, dy = (cols - reach) * cell, -(rows - reach) * cell
     inside = np.hypot(dx, dy) <= max_offset + 1e-9
     local = (surface >= cv2.dilate(surface, np.ones((3, 3), np.uint8))) & inside & (surface > 0)
+    if not local.any() and (inside & (surface > 0)).any():
+        # the scores still climb at the prior's edge: its best cell (the verification then
+        # says the best alignment lies at the edge of the prior)
+        local = inside & (surface == surface[inside].max())
     order = np.argsort(-surface[local])[:count]
     return [((float(dx[local][i]), float(dy[local][i])), float(surface[local][i]))
             for i in order]

@@ -10,6 +10,11 @@ semantic image and the target's seen through the fitted transform; the window's 
 its shifted point make one correspondence, and the transform is fitted again on those. Only
 the part of a window the point cloud covers is compared (when its raster is given): a marking
 the drive only half saw would otherwise pull the window towards its seen half.
+
+Windows need a fit already within a few cells. A fit from few matches on two markings (a
+highway's dashes, one arrow) can be off by decimetres at the far end of the data, so first,
+when the whole-overlap search is at hand, the fit is polished by ECC on all the paint of the
+overlap at the search's fine level (overlap.OverlapSearch.polish).
 """
 from dataclasses import replace
 
@@ -36,7 +41,7 @@ ECC_CRITERIA = (cv2.TERM_CRITERIA_EPS | cv2.TERM_CRITERIA_COUNT, 50, 1e-4)
 
 
 def refine_fit(fit, matches, reference_semantic, target_semantic, *, coverage=None,
-               cell=None, window=WINDOW, progress=NO_PROGRESS):
+               cell=None, window=WINDOW, search=None, progress=NO_PROGRESS):
     """(Fit, summary): `fit` (of `matches`) refined on the semantic rasters.
 
     The returned fit's transform comes from the window correspondences, in the fit's model
@@ -45,7 +50,10 @@ def refine_fit(fit, matches, reference_semantic, target_semantic, *, coverage=No
     still describe the matches. With fewer than MIN_WINDOWS usable windows
     the matches' fit is returned unchanged and the summary says why. coverage: the target's
     data raster (the intensity raster), whose nodata cells are left out of the comparison.
+    search: the run's overlap.OverlapSearch, to polish the fit on the whole overlap first.
     """
+    if search is not None:
+        fit = _polished(fit, matches, search)
     dense, used = None, None
     for k in range(ROUNDS):
         start = dense.transform if dense else fit.transform
@@ -75,6 +83,23 @@ def refine_fit(fit, matches, reference_semantic, target_semantic, *, coverage=No
                    change=_largest_change(fit.transform, t, src))
     return replace(dense, residuals=residuals, warnings=fit.warnings,
                    selection=fit.selection), summary
+
+
+def _polished(fit, matches, search):
+    """`fit` polished on the whole overlap, in its own model (fitted to where the polished
+    affine puts a grid over the target's data), or `fit` as it was when ECC fails or the
+    markings agree less under the polished transform."""
+    polished = search.polish(fit.transform)
+    if polished is None:
+        return fit
+    x0, y0, x1, y1 = search.data_bounds
+    gx, gy = (g.ravel() for g in np.meshgrid(np.linspace(x0, x1, 5), np.linspace(y0, y1, 5)))
+    grid = np.column_stack([gx, gy])
+    t = fit_transform(grid, np.column_stack(polished.apply(gx, gy)), fit.model).transform
+    if search.score(t)["overall"] < search.score(fit.transform)["overall"]:
+        return fit
+    residuals = np.column_stack(t.apply(*matches.src.T)) - matches.dst
+    return replace(fit, transform=t, residuals=residuals)
 
 
 def window_shifts(reference_semantic, target_semantic, transform, *, coverage=None,

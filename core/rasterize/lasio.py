@@ -96,7 +96,7 @@ def resolve_crs(infos, override=None):
 
 def read_points(path, chunk_size, need_ground_class=False):
     """Yield the points of one file in chunks; validate the file as it streams."""
-    max_intensity, ground = 0, 0
+    max_intensity, min_intensity, ground = 0, None, 0
     try:
         with laspy.open(path) as reader:
             for chunk in reader.chunk_iterator(chunk_size):
@@ -105,12 +105,18 @@ def read_points(path, chunk_size, need_ground_class=False):
                                 np.asarray(chunk.withheld, dtype=bool))
                 if len(points):
                     max_intensity = max(max_intensity, int(points.intensity.max()))
+                    low = int(points.intensity.min())
+                    min_intensity = low if min_intensity is None else min(min_intensity, low)
                     ground += int(np.count_nonzero(points.classification == GROUND_CLASS))
                 yield points
     except READ_ERRORS as exc:
         raise _unreadable(path, exc) from None
     if max_intensity == 0:
         raise _no_intensity(path)
+    if min_intensity == max_intensity:
+        raise InputError(f"point cloud {path} has one intensity value ({max_intensity}) for "
+                         "every point: no road marking can show in it; export it with the "
+                         "sensor's intensity, or register with control points picked by hand")
     if need_ground_class and ground == 0:
         raise InputError(f"point cloud {path} has no ground-classified points (class 2); "
                          "classify it first or use ground='csf'")

@@ -60,8 +60,9 @@ def test_register_through_qgis_process(qgis_process, test_scene, tmp_path):
         f"OUTPUT_FOLDER={folder}")
     assert code == 0, err
     results = doc["results"]
-    transform, crs, _ = read_transform_json(results["TRANSFORM"])
+    transform, crs, written = read_transform_json(results["TRANSFORM"])
     assert crs == "EPSG:3826" and results["N_KEPT"] >= 6
+    assert results["VERDICT"] == written["verification"]["verdict"] == "ok"
     manifest = json.loads((folder / "run_manifest.json").read_text())
     assert manifest["stages"]["filter"]["kept"] == results["N_KEPT"]
     assert (folder / "report.html").read_text().count("<svg") == 2
@@ -73,6 +74,21 @@ def test_register_through_qgis_process(qgis_process, test_scene, tmp_path):
         f"TARGET={folder / 'intensity.tif'}", f"TRANSFORM={tmp_path / 'again.json'}")
     assert code == 0, err
     assert doc["results"]["REFINE_WINDOWS"] == manifest["stages"]["refine"]["aligned"] >= 6
+    assert doc["results"]["VERDICT"] == "ok"
     again = read_transform_json(tmp_path / "again.json")[0]
     assert all(abs(getattr(again, k) - getattr(transform, k)) < 1e-9 for k in "abcd")
     assert abs(again.e - transform.e) < 1e-6 and abs(again.f - transform.f) < 1e-6
+
+
+def test_a_refused_registration_exits_non_zero_with_its_reason(qgis_process, test_scene,
+                                                              tmp_path):
+    """A prior that excludes the truth (the scene is shifted by more than 0.5 m): the run
+    must refuse, with a reason, and leave no transform.json behind."""
+    folder = tmp_path / "run"
+    code, _, _, err = qgis_process(
+        "--json", "run", "semreg:register", "--", f"ORTHO={test_scene['ortho']}",
+        f"POINTCLOUDS={test_scene['pointcloud']}", "MAX_OFFSET=0.2", "MAX_ROTATION=0",
+        f"OUTPUT_FOLDER={folder}")
+    assert code != 0
+    assert "not accepted" in err or "matches survived" in err
+    assert not (folder / "transform.json").exists()

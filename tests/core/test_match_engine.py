@@ -52,12 +52,12 @@ def test_sift_baselines_match_semantic_images(pair, method):
     m, s = _match(pair, method=method, max_rotation=45)
     err = errors(m, pair["truth_affine"])
     assert len(m) >= 20 and (err <= 0.1).mean() >= 0.8
-    assert s["rotation_search"] == {"0": s["rotation_search"]["0"]}   # invariant: 0° only
+    assert s["aligned"] and s["overlap_search"]["best"]["score"] > 0.5
 
 
 @pytest.mark.slow
 def test_original_rasters_match_and_still_carry_classes(pair):
-    m, s = _match(pair, match_on="original", max_rotation=0)
+    m, s = _match(pair, match_on="original")
     err = errors(m, pair["truth_affine"])
     assert s["match_on"] == "original" and (err <= 0.1).sum() >= 50
     on_ref = _class_at(pair["ortho_semantic"], m.dst)
@@ -76,10 +76,8 @@ def test_resolution_difference_vanishes_on_the_common_cell(tmp_path):
 def test_rotation_search_finds_25_degrees(tmp_path):
     p = make_pair(str(tmp_path), SceneParams.test(seed=3, rotation_deg=25.0, shift=(0.6, -0.4),
                                                   scale=1.0))
-    m, s = _match(p, window=512, search_windows=2, max_offset=15.0)
-    assert s["rotation_deg"] == pytest.approx(-25.0, abs=0.5)
-    # the winning step is within the learned matcher's ±15° tolerance of the truth
-    assert max(s["rotation_search"], key=s["rotation_search"].get) in ("-10", "-20", "-30")
+    m, s = _match(p, window=512)         # the default prior: 3 m at the centre, ±30°
+    assert s["rotation_deg"] == pytest.approx(-25.0, abs=0.1)
     err = errors(m, p["truth_affine"])
     assert (err <= 0.1).mean() >= 0.7 and len(m) >= 300
 

@@ -3,12 +3,15 @@ truth, and declines when it has too little to go on."""
 import numpy as np
 import pytest
 
+from semantic_registration.core.errors import RefusedError
 from semantic_registration.core.estimate import fit_transform
+from semantic_registration.core.match.overlap import align_overlap
 from semantic_registration.core.match.refine import MIN_WINDOWS, refine_fit, window_shifts
 from semantic_registration.core.matches import Matches
 from semantic_registration.core.raster_io import raster_grid
 from semantic_registration.core.synthetic.scene import SceneParams
 from semantic_registration.core.transform import Affine
+from semantic_registration.core.verify import require_accepted, verify
 from semantic_registration.tests.core.match_scenes import make_pair
 
 
@@ -64,8 +67,8 @@ def test_correspondences_sit_on_the_truth(pair):
     assert np.median(error) < 0.6 * summary["cell_size"]
 
 
-def test_a_wrong_fit_is_kept_but_flagged(pair):
-    far = Affine(e=5.0)   # 5 m off: no window's shift is believable
+def test_a_wrong_fit_is_flagged_then_refused(pair):
+    far = Affine(e=2.0)   # 2 m off, inside the prior: no window's shift is believable
     truth = pair["truth_affine"]
     matches = _matches_of(far.compose(truth), pair)
     fit = fit_transform(matches.src, matches.dst, "similarity")
@@ -74,6 +77,13 @@ def test_a_wrong_fit_is_kept_but_flagged(pair):
     assert refined.transform == fit.transform and not summary["applied"]
     assert "kept" in summary["note"] and summary["with_markings"] >= MIN_WINDOWS
     assert any("do not meet under the fitted transform" in w for w in refined.warnings)
+    # the refinement only warns; the verification refuses it
+    alignment = align_overlap(pair["ortho_semantic"], pair["intensity_semantic"],
+                              pair["intensity"])
+    verification = verify(refined.transform, alignment, matches, summary)
+    assert verification["verdict"] == "failed"
+    with pytest.raises(RefusedError, match="departs by 2.0"):
+        require_accepted(verification, accept_doubtful=True)
 
 
 def test_too_few_marked_windows_keep_the_fit_quietly(pair):

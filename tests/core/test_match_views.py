@@ -1,10 +1,10 @@
 """Geometry of matching: common grid, windows and their cores, views (warp and keypoint
-mapping agree), candidate angles and the consistency gate."""
+mapping agree) and the consistency gate."""
 import numpy as np
 import pytest
 
 from semantic_registration.core.errors import InputError, OverlapError
-from semantic_registration.core.match.alignment import candidate_angles, consistent
+from semantic_registration.core.match.gate import consistent
 from semantic_registration.core.match.pairing import Pairs
 from semantic_registration.core.match.views import (View, common_grid, plan_windows,
                                                     rotation_about)
@@ -55,12 +55,6 @@ def test_warp_and_keypoint_mapping_agree_under_rotation():
     assert np.hypot(*np.subtract(window.to_map(col + 0.5, row + 0.5), seen)) < 0.02
 
 
-def test_candidate_angles_include_zero_and_respect_the_step():
-    assert candidate_angles(30, 10).tolist() == [-30, -20, -10, 0, 10, 20, 30]
-    angles = candidate_angles(25, 10)
-    assert 0 in angles and np.diff(angles).max() <= 10 and angles.max() == 25
-
-
 def test_consistency_gate_drops_matches_off_by_one_stripe():
     rng = np.random.default_rng(1)
     src = rng.uniform(0, 20, (100, 2))
@@ -68,5 +62,18 @@ def test_consistency_gate_drops_matches_off_by_one_stripe():
     dst = np.column_stack(shift.apply(*src.T)) + rng.normal(0, 0.01, (100, 2))
     dst[80:] += [0.9, 0.0]                     # the next stripe of a crossing
     pairs = Pairs(src, dst, np.ones(100), np.ones(100, int), np.ones(100, int))
-    keep = consistent(pairs, Affine(e=0.75, f=-0.25), 0.3)
+    keep = consistent(pairs, Affine(e=0.75, f=-0.25), 0.3, 0.5)
     assert keep[:80].all() and not keep[80:].any()
+
+
+def test_consistency_gate_votes_only_near_the_alignment():
+    """A window whose matches mostly sit a stripe off cannot move the vote there."""
+    rng = np.random.default_rng(2)
+    src = rng.uniform(0, 20, (100, 2))
+    dst = src + rng.normal(0, 0.01, (100, 2))
+    dst[30:] += [0.9, 0.0]                     # most matches one stripe off
+    pairs = Pairs(src, dst, np.ones(100), np.ones(100, int), np.ones(100, int))
+    keep = consistent(pairs, Affine(), 0.08, 0.3)
+    assert keep[:30].all() and not keep[30:].any()
+    # without the radius the stripe would have won the vote
+    assert not consistent(pairs, Affine(), 0.08, 10.0)[:30].any()

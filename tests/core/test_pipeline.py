@@ -8,8 +8,9 @@ import pytest
 from osgeo import gdal
 
 from semantic_registration.core.controlpoints import read_gpkg
-from semantic_registration.core.errors import EstimationError, InputError, OverlapError
+from semantic_registration.core.errors import CrsError, InputError, OverlapError, RefusedError
 from semantic_registration.core.pipeline import FILES, RegisterParams, register
+from semantic_registration.core.synthetic.evaluate import run_errors
 from semantic_registration.core.synthetic.scene import SceneParams, generate_scene
 
 
@@ -22,19 +23,32 @@ def run(test_scene, tmp_path_factory):
     return paths, manifest
 
 
+def test_the_registration_is_accurate(run, test_scene):
+    """Against the scene's truth: check points, and the transform over the whole raster
+    (4 cm cells, 300 points/m²: the test scene is coarse and sparse, hence 3 and 8 cm; a lock
+    one stripe off is 80 cm)."""
+    paths, manifest = run
+    errors = run_errors(Path(test_scene["ortho"]).parent, Path(paths["transform"]).parent)
+    assert errors["check"]["rmse_2d"] < 0.03
+    assert errors["transform_max"] < 0.08 and errors["laz_max"] < 0.08
+    assert manifest["verification"]["verdict"] == "ok"
+
+
 def test_every_product_is_written(run):
     paths, manifest = run
     for key in FILES:
         assert Path(paths[key]).stat().st_size > 0, key
     assert Path(paths["registered"][0]).name == "pointcloud_registered.laz"
     assert set(manifest["timings_s"]) == {"rasterize", "segment_ortho", "segment_intensity",
-                                          "match", "filter", "estimate", "refine", "assess",
-                                          "apply"}
+                                          "align", "match", "filter", "estimate", "refine",
+                                          "verify", "assess", "apply"}
     assert manifest["versions"]["semantic_registration"] == "0.1.0"
     assert manifest["stages"]["filter"]["kept"] >= 6
     doc = json.loads(Path(paths["transform"]).read_text())
     assert doc["crs"] == "EPSG:3826" and doc["direction"] == "pointcloud_to_reference"
     assert doc["refinement"]["applied"] and doc["refinement"]["aligned"] >= 6
+    assert doc["verification"]["verdict"] == "ok" and doc["verification"]["reasons"] == []
+    assert "Verification: <span" in Path(paths["report"]).read_text()
 
 
 def test_semantic_rasters_share_the_ortho_grid(run, test_scene):
@@ -60,15 +74,37 @@ def test_point_cloud_outside_the_ortho_is_a_clear_error(test_scene, tmp_path):
     assert not (tmp_path / "run" / FILES["transform"]).exists()
 
 
-def test_no_markings_means_too_few_matches(test_scene, tmp_path):
-    blank = tmp_path / "blank.tif"
-    src = gdal.Open(test_scene["ortho"])
-    ds = gdal.GetDriverByName("GTiff").Create(str(blank), src.RasterXSize, src.RasterYSize, 3)
+def _blank_copy(ortho, out, crs=True):
+    """A grey raster on the ortho's grid: no marking anywhere."""
+    src = gdal.Open(ortho)
+    ds = gdal.GetDriverByName("GTiff").Create(str(out), src.RasterXSize, src.RasterYSize, 3)
     ds.SetGeoTransform(src.GetGeoTransform())
-    ds.SetProjection(src.GetProjection())
+    if crs:
+        ds.SetProjection(src.GetProjection())
     for b in range(1, 4):
         ds.GetRasterBand(b).WriteArray(np.full((src.RasterYSize, src.RasterXSize), 90, np.uint8))
     ds = None
-    with pytest.raises(EstimationError, match=r"only \d+ of \d+ matches survived"):
-        register(str(blank), [test_scene["pointcloud"]], str(tmp_path / "run"))
+    return str(out)
+
+
+def test_no_markings_is_refused_naming_the_sensor_and_density(test_scene, tmp_path):
+    blank = _blank_copy(test_scene["ortho"], tmp_path / "blank.tif")
+    with pytest.raises(RefusedError, match=r"the reference semantic raster .* marks 0.0 m² of "
+                       r"paint.*ground points per m².*MATCH_ON=original"):
+        register(blank, [test_scene["pointcloud"]], str(tmp_path / "run"))
     assert not (tmp_path / "run" / FILES["transform"]).exists()
+
+
+def test_an_ortho_without_crs_is_refused(test_scene, tmp_path):
+    bare = _blank_copy(test_scene["ortho"], tmp_path / "bare.tif", crs=False)
+    with pytest.raises(CrsError, match="bare.tif has no CRS; assign it one"):
+        register(bare, [test_scene["pointcloud"]], str(tmp_path / "run"))
+    assert not (tmp_path / "run").exists()      # a run that wrote nothing leaves no folder
+
+
+def test_an_output_folder_that_is_a_file_is_refused(test_scene, tmp_path):
+    taken = tmp_path / "taken"
+    taken.write_text("not a folder")
+    with pytest.raises(InputError, match="is an existing file; choose a folder"):
+        register(test_scene["ortho"], [test_scene["pointcloud"]], str(taken))
+    assert taken.read_text() == "not a folder"

@@ -387,6 +387,12 @@ def _case_zero_intensity(d):
         "dark.laz"
 
 
+def _case_constant_intensity(d):
+    x, y, z, i, _ = _road_block()
+    return dict(paths=[_write_las(f"{d}/flat.laz", x, y, z, np.full_like(i, 700))]), \
+        InputError, "flat.laz"
+
+
 def _case_empty(d):
     empty = _write_las(f"{d}/empty.laz", np.array([]), np.array([]), np.array([]),
                        np.array([], np.uint16))
@@ -428,7 +434,8 @@ def _case_reference_crs(d):
     return dict(paths=[_block_file(d)], reference=ref), CrsError, "otherzone.tif"
 
 
-ERROR_CASES = [_case_no_crs, _case_crs_disagree, _case_zero_intensity, _case_empty,
+ERROR_CASES = [_case_no_crs, _case_crs_disagree, _case_zero_intensity,
+               _case_constant_intensity, _case_empty,
                _case_garbage, _case_truncated, _case_missing, _case_no_class_two,
                _case_off_reference, _case_reference_crs]
 

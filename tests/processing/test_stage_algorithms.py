@@ -46,10 +46,16 @@ def test_filter_estimate_assess_apply_chain(semreg_provider, match_layer, tmp_pa
     rejected = QgsVectorLayer(f["REJECTED"], "r")
     assert {ft["reason"] for ft in rejected.getFeatures()} <= {"semantic", "ransac"}
 
-    e = _run("estimatetransform", {"INPUT": f["KEPT"], "TRANSFORM": str(tmp_path / "t.json"),
-                                   "RESIDUALS": str(tmp_path / "res.gpkg"),
-                                   "POINTS": str(tmp_path / "kept.points")})
+    estimate = {"INPUT": f["KEPT"], "TRANSFORM": str(tmp_path / "t.json"),
+                "RESIDUALS": str(tmp_path / "res.gpkg"), "POINTS": str(tmp_path / "kept.points")}
+    # without semantic rasters nothing can verify the fit: refused unless accepted
+    with pytest.raises(QgsProcessingException, match="verification doubtful: not verified.*"
+                                                     "ACCEPT_DOUBTFUL"):
+        _run("estimatetransform", estimate)
+    assert not (tmp_path / "t.json").exists()
+    e = _run("estimatetransform", {**estimate, "ACCEPT_DOUBTFUL": True})
     t, crs, doc = read_transform_json(e["TRANSFORM"])
+    assert e["VERDICT"] == doc["verification"]["verdict"] == "doubtful"
     probe = np.array(t.apply(250030.0, 2650050.0)) - np.array(TRUE.apply(250030.0, 2650050.0))
     assert np.hypot(*probe) < 0.005 and crs == "EPSG:3826"
     assert doc["residuals"]["rmse_2d"] == pytest.approx(e["RMSE_2D"]) and e["RMSE_2D"] < 0.01
