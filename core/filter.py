@@ -30,12 +30,14 @@ class FilterResult:
 
 
 def filter_matches(m, *, semantic=True, drop_classes=(), max_offset=None, max_rotation=0.0,
-                   threshold=0.1, model="affine", confidence=0.999, max_iters=10000, seed=0):
+                   centre=None, threshold=0.1, model="affine", confidence=0.999,
+                   max_iters=10000, seed=0):
     """Classify every match as kept or rejected with its reason.
 
-    max_offset / max_rotation: the prior, the point cloud's largest error at the centre of
-    the matches and its largest rotation (degrees) about it: a match is longer than that
-    allows at its distance from the centre is rejected (`prior`).
+    max_offset / max_rotation: the prior, the point cloud's largest shift at `centre` (the
+    centre of its data; default the centre of the matches' bounding box) and its largest
+    rotation (degrees) about it: a match longer than that allows at its distance from the
+    centre is rejected (`prior`).
     model: of the RANSAC and the consensus fit; `auto` takes the affine here, the most
     tolerant, so that no true match is lost before the model is chosen.
     """
@@ -48,7 +50,8 @@ def filter_matches(m, *, semantic=True, drop_classes=(), max_offset=None, max_ro
         poor = np.isin(m.src_class, drop_classes) | np.isin(m.dst_class, drop_classes)
         reason[poor & (reason == "")] = "poor_class"
     if max_offset is not None:
-        far = np.hypot(*(m.dst - m.src).T) > allowed_length(m.src, max_offset, max_rotation)
+        far = np.hypot(*(m.dst - m.src).T) > allowed_length(m.src, max_offset, max_rotation,
+                                                            centre)
         reason[far & (reason == "")] = "prior"
     alive = np.flatnonzero(reason == "")
     residual = np.full(n, np.nan)
@@ -68,12 +71,14 @@ def filter_matches(m, *, semantic=True, drop_classes=(), max_offset=None, max_ro
     return FilterResult(kept, reason.tolist(), residual, transform, _counts(m, kept, reason))
 
 
-def allowed_length(src, max_offset, max_rotation):
+def allowed_length(src, max_offset, max_rotation, centre=None):
     """Longest match the prior allows at each point: the offset, plus what a rotation about
-    the points' centre moves a point at its distance."""
+    the centre moves a point at its distance."""
     if len(src) == 0:
         return np.zeros(0)
-    r = np.hypot(*(src - src.mean(axis=0)).T)
+    if centre is None:
+        centre = (src.min(axis=0) + src.max(axis=0)) / 2
+    r = np.hypot(*(src - np.asarray(centre)).T)
     return max_offset + r * 2 * np.sin(np.radians(min(max_rotation, 180.0)) / 2)
 
 

@@ -89,11 +89,20 @@ def _register(ortho, ortho_grid, pointclouds, folder, params, progress):
     paths = {k: os.path.join(folder, v) for k, v in FILES.items()}
     for out in paths.values():
         check_not_input(out, [ortho, *pointclouds])
-    _remove(paths["transform"], paths["verification"])   # no stale verdict from a rerun
+    _remove(paths["transform"], paths["verification"], paths["manifest"])   # none stale
+    run = _Run(progress)
+    try:
+        return _stages(ortho, ortho_grid, pointclouds, folder, params, paths, run, progress)
+    except RefusedError as exc:
+        # a refused run says why in its manifest too, beside what it produced
+        write_json(paths["manifest"], {**_manifest_head(ortho, pointclouds, params, run),
+                                       "refused": str(exc)}, default=str)
+        raise
+
+
+def _stages(ortho, ortho_grid, pointclouds, folder, params, paths, run, progress):
     cell = params.cell_size or ortho_grid.dx
     threshold = params.ransac_threshold or 5 * cell
-    run = _Run(progress)
-
     run.stage("rasterize", 0.33, lambda p: rasterize_pointcloud(
         pointclouds, paths["intensity"], reference=ortho, cell_size=params.cell_size,
         crs=params.crs, ground=params.ground, progress=p))
@@ -114,7 +123,8 @@ def _register(ortho, ortho_grid, pointclouds, folder, params, progress):
     run.summaries["match"] = match_summary
     result = run.stage("filter", 0.02, lambda p: filter_matches(
         matches, drop_classes=POOR_ANCHORS if params.drop_poor else (),
-        max_offset=params.max_offset, max_rotation=params.max_rotation, threshold=threshold,
+        max_offset=params.max_offset, max_rotation=params.max_rotation,
+        centre=alignment.search.centre if alignment else None, threshold=threshold,
         model=params.model))
     matches.status = ["kept" if k else "rejected" for k in result.kept]
     matches.reason, matches.residual = result.reason, result.residual
@@ -283,11 +293,15 @@ def _versions():
     return versions
 
 
-def _manifest(ortho, pointclouds, params, run, doc, paths):
+def _manifest_head(ortho, pointclouds, params, run):
     files = [{"path": p, "bytes": os.path.getsize(p)} for p in [ortho, *pointclouds]]
     return {"inputs": files, "parameters": asdict(params), "versions": _versions(),
             "models": run.summaries.get("match", {}).get("models", {}),
-            "timings_s": run.timings, "stages": run.summaries,
+            "timings_s": run.timings, "stages": run.summaries}
+
+
+def _manifest(ortho, pointclouds, params, run, doc, paths):
+    return {**_manifest_head(ortho, pointclouds, params, run),
             "transform": {k: doc[k] for k in ("a", "b", "c", "d", "e", "f", "crs")},
             "residuals": doc["residuals"], "warnings": doc["warnings"],
             "verification": {k: doc["verification"][k] for k in ("verdict", "reasons")},

@@ -33,7 +33,7 @@ MIN_MARKINGS = 2          # distinct markings that must hold kept matches
 MATCHES_PER_MARKING = 2
 MARKING_GAP = 0.6         # m: paint closer than this is one marking (a crossing's stripes)
 MIN_ALIGNED_SHARE = 0.5   # of the refinement's windows with markings on both sides
-MAX_SCALE_ERROR = 0.01    # both rasters are georeferenced: a scale off by more is a false fit
+MAX_SCALE_ERROR = 0.006   # both rasters are georeferenced: a scale off by more is a false fit
 
 
 def verify(transform, alignment, kept, refinement=None):
@@ -81,12 +81,12 @@ def _judge(b):
                       f"under the best alignment of the overlap "
                       f"({b['best_alignment_agreement']:.2f})")
     if b["prior_edge"]:
-        doubts.append(f"the best alignment lies at the edge of the prior ({b['prior_edge']}): "
-                      "the point cloud may be off by more than MAX_OFFSET / MAX_ROTATION allow")
+        doubts.append(f"the best alignment lies past the edge of the prior ({b['prior_edge']}):"
+                      " the point cloud may be off by more than MAX_OFFSET / MAX_ROTATION allow")
     off = max(abs(v - 1.0) for v in b["scale"])
     if off > MAX_SCALE_ERROR:
         failed.append(f"the transform scales by {off:.1%}, more than a georeferenced point "
-                      f"cloud can be off ({MAX_SCALE_ERROR:.0%}): the matches are wrong")
+                      f"cloud can be off ({MAX_SCALE_ERROR:.1%}): the matches are wrong")
     amb = b["ambiguity"]
     if amb is not None:
         how = "as well" if amb["ratio"] >= FAIL_AMBIGUITY else "almost as well"
@@ -130,14 +130,16 @@ def _departure(transform, best, search):
 
 
 def _at_prior_edge(alignment):
-    """Which bound of the prior the best alignment touches ("" when none): a truth beyond
-    the prior shows as a best hypothesis pressed against it."""
+    """Which bound of the prior the best alignment passes ("" when none). The coarse search
+    stays inside the prior and the fine level refines around its peaks, a little past it: a
+    best hypothesis outside the prior (by more than one fine step) is one whose scores still
+    climbed at its edge, so the truth may lie beyond."""
     s, best = alignment.search, alignment.best
     edges = []
-    if s.max_offset and math.hypot(*best.shift) > s.max_offset - s.fine_cell:
-        edges.append(f"a shift of {math.hypot(*best.shift):.2f} m of {s.max_offset:g} m")
-    if s.max_rotation and abs(best.angle) > s.max_rotation - s.coarse_step:
-        edges.append(f"a rotation of {best.angle:.2f}° of ±{s.max_rotation:g}°")
+    if s.max_offset and math.hypot(*best.shift) > s.max_offset + s.fine_cell:
+        edges.append(f"a shift of {math.hypot(*best.shift):.2f} m for {s.max_offset:g} m")
+    if abs(best.angle) > s.max_rotation + s.fine_step:
+        edges.append(f"a rotation of {best.angle:.2f}° for ±{s.max_rotation:g}°")
     return " and ".join(edges)
 
 

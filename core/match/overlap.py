@@ -121,40 +121,42 @@ class OverlapSearch:
         long_side = max(self.box[2] - self.box[0], self.box[3] - self.box[1])
         self.fine_cell = max(native, long_side / FINE_CELLS)
         self.coarse_cell = max(self.fine_cell * 2, long_side / COARSE_CELLS)
+        # degrees between coarse angles: one coarse cell at the far end of the target's data
+        self.coarse_step = math.degrees(self.coarse_cell / max(self.reach, self.coarse_cell))
         self.levels = {}
         self.areas = self._areas()
 
     # -- preparation ------------------------------------------------------------------
 
     def _extent(self, cell):
-        """(search box, centre of the target's data, largest distance of its paint from the
+        """(search box, centre of the target's data, largest distance of its data from the
         centre): the box holds the target's data turned by any searched angle and shifted by
         any offset the prior allows."""
-        got = self.tgt.read(self.tgt.grid.bounds, max(cell, self.tgt.grid.dx * 4), "nearest")
-        if got is None:
-            raise OverlapError(f"target semantic raster {self.tgt.path} holds no cells")
-        array, box = got
-        seen = self.tgt.valid(array) & (array > 0)
-        if self.data is not None:
-            cov, cov_box = self.data.read(self.tgt.grid.bounds, max(cell, box.dx), "nearest")
-            ok = self.data.valid(cov)
-            cols, rows = np.nonzero(ok.T)
-            x, y = cov_box.to_map(cols + 0.5, rows + 0.5)
-        else:
-            rows, cols = np.nonzero(seen if seen.any() else self.tgt.valid(array))
-            x, y = box.to_map(cols + 0.5, rows + 0.5)
-        if len(x) == 0:
-            x, y = np.array(box.bounds[::2]), np.array(box.bounds[1::2])
+        x, y = self._data_points(cell)
         centre = ((x.min() + x.max()) / 2, (y.min() + y.max()) / 2)
         radius = float(np.max(np.hypot(x - centre[0], y - centre[1])))
-        r, m = radius + 2 * cell, self.max_offset + 4 * cell
         turn = math.radians(min(self.max_rotation, 90.0))
-        half_w = (x.max() - x.min()) / 2
-        half_h = (y.max() - y.min()) / 2
-        ext_x = max(half_w, min(r, half_w * math.cos(turn) + half_h * math.sin(turn))) + m
-        ext_y = max(half_h, min(r, half_h * math.cos(turn) + half_w * math.sin(turn))) + m
-        box_ = (centre[0] - ext_x, centre[1] - ext_y, centre[0] + ext_x, centre[1] + ext_y)
-        return box_, centre, radius
+        half_w, half_h = (x.max() - x.min()) / 2, (y.max() - y.min()) / 2
+        margin = self.max_offset + 4 * cell
+        # the data's bounding box turned by up to `turn`, and never past the data's radius
+        ext_x = max(half_w, min(radius, half_w * math.cos(turn) + half_h * math.sin(turn)))
+        ext_y = max(half_h, min(radius, half_h * math.cos(turn) + half_w * math.sin(turn)))
+        box = (centre[0] - ext_x - margin, centre[1] - ext_y - margin,
+               centre[0] + ext_x + margin, centre[1] + ext_y + margin)
+        return box, centre, radius + 2 * cell
+
+    def _data_points(self, cell):
+        """Map coordinates of the target's data cells, from a decimated read: the cells the
+        coverage raster holds data at, else the target semantic raster's valid cells."""
+        source = self.data or self.tgt
+        got = source.read(source.grid.bounds, max(cell, source.grid.dx * 4), "nearest")
+        if got is None:
+            raise OverlapError(f"{source.what} raster {source.path} holds no cells")
+        array, box = got
+        rows, cols = np.nonzero(source.valid(array))
+        if len(rows) == 0:
+            raise OverlapError(f"{source.what} raster {source.path} holds no data")
+        return box.to_map(cols + 0.5, rows + 0.5)
 
     def _areas(self):
         """m² of paint per group on each side (reference: within the search box)."""
@@ -179,6 +181,11 @@ class OverlapSearch:
     def tolerance(self):
         """Map distance within which two hypotheses are the same one."""
         return max(SAME_CELLS * self.fine_cell, SAME_M)
+
+    @property
+    def fine_step(self):
+        """Degrees between the angles the fine level tries around a coarse one."""
+        return self.coarse_step / (2 * FINE_ANGLES)
 
     @property
     def alternative_distance(self):
@@ -236,11 +243,9 @@ class OverlapSearch:
 
     def _coarse(self, progress):
         ref, tgt = self.level("coarse")
-        cell = ref.grid.dx
-        step = math.degrees(cell / max(self.reach, cell))
+        cell, step = ref.grid.dx, self.coarse_step
         n = max(1, math.ceil(self.max_rotation / step - 1e-9)) if self.max_rotation > 0 else 0
         angles = np.linspace(-n * step, n * step, 2 * n + 1) if n else np.zeros(1)
-        self.coarse_step = step       # the fine level refines within it, even with no search
         reach = max(1, math.ceil(self.max_offset / cell))
         found = []
         for k, angle in enumerate(angles):
@@ -262,7 +267,7 @@ class OverlapSearch:
         ref, tgt = self.level("fine")
         cell = ref.grid.dx
         reach = math.ceil(1.5 * self.coarse_cell / cell)
-        step = self.coarse_step / (2 * FINE_ANGLES)
+        step = self.fine_step
         scored = []
         for k in range(-FINE_ANGLES, FINE_ANGLES + 1):
             angle = h.angle + k * step

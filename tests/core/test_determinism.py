@@ -12,7 +12,7 @@ from semantic_registration.tests.core.match_scenes import make_pair
 
 def _register(p):
     m, s = match_features(p["ortho"], p["intensity"], reference_semantic=p["ortho_semantic"],
-                          target_semantic=p["intensity_semantic"], max_rotation=0)
+                          target_semantic=p["intensity_semantic"])
     return m, s, filter_matches(m, max_offset=3.0, threshold=0.2)
 
 

@@ -93,6 +93,8 @@ def test_no_markings_is_refused_naming_the_sensor_and_density(test_scene, tmp_pa
                        r"paint.*ground points per m².*MATCH_ON=original"):
         register(blank, [test_scene["pointcloud"]], str(tmp_path / "run"))
     assert not (tmp_path / "run" / FILES["transform"]).exists()
+    manifest = json.loads((tmp_path / "run" / FILES["manifest"]).read_text())
+    assert "too few road markings" in manifest["refused"] and "rasterize" in manifest["stages"]
 
 
 def test_an_ortho_without_crs_is_refused(test_scene, tmp_path):
@@ -108,3 +110,31 @@ def test_an_output_folder_that_is_a_file_is_refused(test_scene, tmp_path):
     with pytest.raises(InputError, match="is an existing file; choose a folder"):
         register(test_scene["ortho"], [test_scene["pointcloud"]], str(taken))
     assert taken.read_text() == "not a folder"
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize("rotation", [0.3, 12.0])
+def test_one_zebra_crossing_and_a_few_markings_register_within_2_cm(rotation, tmp_path):
+    """A straight road whose only strong anchor is one zebra crossing, with arrows, dashes, a
+    stop line and edge lines: the crossing's stripes must not decide the alignment alone."""
+    scene = generate_scene(str(tmp_path / "scene"), SceneParams(
+        seed=4, length=40.0, cell=0.02, density=1000.0, layout="straight",
+        rotation_deg=rotation, shift=(1.2, -0.8)))
+    points, _ = read_gpkg(scene["control_points"])
+    paths, manifest = register(scene["ortho"], [scene["pointcloud"]], str(tmp_path / "run"),
+                               RegisterParams(control_points=points))
+    errors = run_errors(tmp_path / "scene", tmp_path / "run")
+    assert errors["check"]["rmse_2d"] <= 0.02 and errors["transform_max"] < 0.05
+    assert manifest["verification"]["verdict"] == "ok"
+    kept = manifest["stages"]["filter"]["kept_by_class"]
+    assert len(kept) >= 3 and kept.get("pedestrian_crossing", 0) < sum(kept.values()) / 2
+
+
+def test_a_prior_that_excludes_the_truth_is_refused(test_scene, tmp_path):
+    """The scene is shifted by about 0.7 m: with MAX_OFFSET 0.2 m and no rotation the best
+    alignment presses against the prior and cannot be trusted."""
+    folder = tmp_path / "run"
+    with pytest.raises(RefusedError, match="not accepted|matches survived|meet nowhere"):
+        register(test_scene["ortho"], [test_scene["pointcloud"]], str(folder),
+                 RegisterParams(max_offset=0.2, max_rotation=0.0))
+    assert not (folder / FILES["transform"]).exists()
