@@ -4,14 +4,24 @@ An algorithm reads its parameters, calls one core function with a Progress bound
 feedback, and returns its outputs. Engine errors become QgsProcessingException, so
 qgis_process exits non-zero with the engine's message.
 """
+import re
+
 from qgis.core import (QgsProcessingAlgorithm, QgsProcessingException,
-                       QgsProcessingParameterDefinition)
+                       QgsProcessingParameterDefinition, QgsProcessingParameterEnum)
 from qgis.PyQt.QtCore import QCoreApplication
 
 from ..core.errors import SemregError
 from ..core.progress import Progress
+from ..installer.deps import problem_text, problems
+from .labels import option_label
 
 HELP_URL = "https://github.com/semantic-registration/semantic_registration#readme"
+
+
+def plain_help(text):
+    """Help text safe from QGIS's HTML rendering: `<folder>` would vanish as an unknown tag,
+    so placeholders in angle brackets get guillemets."""
+    return re.sub(r"<([\w .:/-]+)>", "‹\\1›", text)
 
 
 class SemregAlgorithm(QgsProcessingAlgorithm):
@@ -33,7 +43,7 @@ class SemregAlgorithm(QgsProcessingAlgorithm):
         return self.GROUP.lower().replace(" ", "_")
 
     def shortHelpString(self):  # noqa: N802 (QGIS API name)
-        return self.tr(self.HELP)
+        return plain_help(self.tr(self.HELP))
 
     def helpUrl(self):  # noqa: N802 (QGIS API name)
         return HELP_URL
@@ -46,12 +56,18 @@ class SemregAlgorithm(QgsProcessingAlgorithm):
 
     def addHelpedParameter(self, param, help_text, advanced=False):  # noqa: N802
         """Add a parameter with its help text (shown in the dialog and in qgis_process help)."""
-        param.setHelp(self.tr(help_text))
+        param.setHelp(plain_help(self.tr(help_text)))
+        if isinstance(param, QgsProcessingParameterEnum):
+            # readable options; the algorithm still reads the index, so nothing else changes
+            param.setOptions([option_label(param.name(), o) for o in param.options()])
         if advanced:
             param.setFlags(param.flags() | QgsProcessingParameterDefinition.Flag.FlagAdvanced)
         self.addParameter(param)
 
     def processAlgorithm(self, parameters, context, feedback):  # noqa: N802
+        unfit = problems()
+        if unfit:   # a package outside its tested range: refuse rather than run untested
+            raise QgsProcessingException(problem_text(unfit))
         try:
             return self.run_stage(parameters, context, feedback)
         except SemregError as exc:
@@ -64,3 +80,30 @@ class SemregAlgorithm(QgsProcessingAlgorithm):
 def progress_for(feedback):
     """A core Progress that reports to, and is cancelled by, a Processing feedback."""
     return Progress(feedback.setProgress, feedback.isCanceled)
+
+
+class MissingPackageAlgorithm(SemregAlgorithm):
+    """Stands in for an algorithm whose module could not be imported (a package is missing or
+    broken): listed under its own id and name, it refuses to run, naming the package and the
+    installer, so a script or model calling it learns why."""
+
+    def __init__(self, name, display, group, reason):
+        super().__init__()
+        self.NAME, self.DISPLAY, self.GROUP = name, display, group
+        self.reason = reason
+        self.HELP = reason
+
+    def createInstance(self):  # noqa: N802 (QGIS API name)
+        return MissingPackageAlgorithm(self.NAME, self.DISPLAY, self.GROUP, self.reason)
+
+    def initAlgorithm(self, config=None):  # noqa: N802 (QGIS API name)
+        pass
+
+    def canExecute(self):  # noqa: N802 (QGIS API name)
+        return False, self.reason
+
+    def checkParameterValues(self, parameters, context):  # noqa: N802 (QGIS API name)
+        return False, self.reason
+
+    def processAlgorithm(self, parameters, context, feedback):  # noqa: N802
+        raise QgsProcessingException(self.reason)

@@ -2,7 +2,8 @@
 exaggerated arrows for residuals. Applied by a post-processor when Processing loads a layer."""
 import collections
 
-from qgis.core import (QgsArrowSymbolLayer, QgsCategorizedSymbolRenderer, QgsFillSymbol,
+from qgis.core import (QgsArrowSymbolLayer, QgsCategorizedSymbolRenderer, QgsFeatureRequest,
+                       QgsFillSymbol,
                        QgsGeometryGeneratorSymbolLayer, QgsLineSymbol, QgsMarkerSymbol,
                        QgsProcessingLayerPostProcessorInterface, QgsRendererCategory,
                        QgsSingleSymbolRenderer)
@@ -24,11 +25,26 @@ def style_markings(layer):
     layer.setRenderer(QgsCategorizedSymbolRenderer("class_id", cats))
 
 
+def _match_values(layer):
+    """The kept/reason values a match layer holds, in MATCH_COLOURS order then the rest."""
+    names = layer.fields().names()
+    request = QgsFeatureRequest().setFlags(QgsFeatureRequest.Flag.NoGeometry)
+    request.setSubsetOfAttributes([n for n in ("status", "reason") if n in names],
+                                  layer.fields())
+    seen = set()
+    for f in layer.getFeatures(request):
+        rejected = "status" in names and f["status"] == "rejected"
+        seen.add(str(f["reason"] or "?") if rejected and "reason" in names else "kept")
+    return [v for v in MATCH_COLOURS if v in seen] + sorted(seen - set(MATCH_COLOURS))
+
+
 def style_matches(layer):
-    """Kept green; rejected coloured by reason."""
+    """Kept green; rejected coloured by reason; the legend lists only the values present
+    (a kept layer shows no reasons, a rejected one no 'kept')."""
     cats = []
-    for value, colour in MATCH_COLOURS.items():
-        sym = QgsLineSymbol.createSimple({"color": colour, "width": "0.4"})
+    for value in _match_values(layer):
+        sym = QgsLineSymbol.createSimple({"color": MATCH_COLOURS.get(value, "#7f7f7f"),
+                                          "width": "0.4"})
         cats.append(QgsRendererCategory(value, sym, value))
     expr = "CASE WHEN \"status\" = 'rejected' THEN \"reason\" ELSE 'kept' END"
     layer.setRenderer(QgsCategorizedSymbolRenderer(expr, cats))

@@ -67,7 +67,7 @@ class Workspace:
                 bar.addAction(QAction(QgsApplication.getThemeIcon(name), "", self.window))
         self.window.addToolBar(bar)
         plugins = QToolBar("Plugins")
-        icon = QIcon(os.path.join(REPO, "icon.svg"))
+        icon = QIcon(os.path.join(REPO, "icons", "semreg.svg"))
         for text in ("Semantic Registration", "Control points"):
             plugins.addAction(QAction(icon, text, self.window))
         self.window.addToolBar(plugins)

@@ -9,6 +9,7 @@ Residual = T(src) − dst in map units (as core.assess), for every pair, enabled
 a given transform (the run's JSON) or else a fit on the enabled control points.
 """
 import contextlib
+import os
 import re
 
 import numpy as np
@@ -515,10 +516,19 @@ class ControlPointEditor(QgsDockWidget):
         return layer is not None
 
     def use_transform_file(self, path):
+        """Residuals against the transform JSON at `path`; a path being typed (a folder, a
+        file not there yet, not JSON) says so in the status line instead of raising."""
+        path = path.strip()
+        if path and not os.path.isfile(path):
+            self.model.set_transform_file("")
+            self.status.setText(f"{path} is no transform file yet; residuals are against a fit "
+                                "on the enabled control points.")
+            return
         try:
-            self.model.set_transform_file(path.strip())
-        except SemregError as exc:
-            self.status.setText(str(exc))
+            self.model.set_transform_file(path)
+        except (SemregError, OSError, ValueError, KeyError) as exc:
+            self.model.set_transform_file("")
+            self.status.setText(f"{path} cannot be used as a transform: {exc}")
 
     def new_layer(self, path=None):
         """Create, load and select a new control-point layer (asks for a path if none)."""

@@ -6,18 +6,18 @@ methods (`run_stage`, `run_all`, `apply_transform`, `cancel`, `open_report`) tha
 directly.
 """
 import os
+import time
 
 from qgis.core import Qgis, QgsApplication, QgsMapLayerProxyModel, QgsMessageLog, QgsSettings
 from qgis.gui import (QgsCollapsibleGroupBox, QgsDockWidget, QgsDoubleSpinBox, QgsFileWidget,
                       QgsMapLayerComboBox)
-from qgis.PyQt.QtCore import QUrl, pyqtSignal
+from qgis.PyQt.QtCore import QCoreApplication, QEvent, QObject, Qt, QUrl, pyqtSignal
 from qgis.PyQt.QtGui import QDesktopServices
-from qgis.PyQt.QtWidgets import (QCheckBox, QComboBox, QFormLayout, QGridLayout, QGroupBox,
-                                 QHBoxLayout, QLabel, QProgressBar, QPushButton, QScrollArea,
-                                 QVBoxLayout, QWidget)
+from qgis.PyQt.QtWidgets import (QAbstractSpinBox, QCheckBox, QComboBox, QFormLayout,
+                                 QGridLayout, QGroupBox, QHBoxLayout, QLabel, QProgressBar,
+                                 QPushButton, QScrollArea, QVBoxLayout, QWidget)
 
-from ..core.estimate import CHOICES
-from ..processing.alg_rasterize import GROUND
+from ..installer.deps import problem_text, problems
 from . import stages
 from .layers import add_to_group, layer_path, remove_layers_of, run_group
 from .runner import StepRunner
@@ -28,8 +28,32 @@ SETTINGS = "/semantic_registration/"
 Level = Qgis.MessageLevel
 
 
+def tr(text):
+    return QCoreApplication.translate("RegistrationDock", text)
+
+
+class WheelGuard(QObject):
+    """Spin boxes and combo boxes take the mouse wheel only once clicked into: scrolling the
+    dock over them must not change a value unseen. The wheel scrolls the dock instead."""
+
+    def __init__(self, scroll_area):
+        super().__init__(scroll_area)
+        self.scroll_area = scroll_area
+
+    def guard(self, widget):
+        widget.setFocusPolicy(Qt.FocusPolicy.StrongFocus)
+        widget.installEventFilter(self)
+
+    def eventFilter(self, obj, event):  # noqa: N802 (Qt API name)
+        if event.type() == QEvent.Type.Wheel and not obj.hasFocus():
+            QCoreApplication.sendEvent(self.scroll_area.verticalScrollBar(), event)
+            return True
+        return False
+
+
 class RegistrationDock(QgsDockWidget):
-    run_finished = pyqtSignal(str)  # the output folder, after a successful run
+    run_finished = pyqtSignal(str)   # the output folder, after a successful run
+    install_requested = pyqtSignal()  # the user asked for the package installer
 
     def __init__(self, iface=None, parent=None):
         super().__init__(TITLE, parent)
@@ -38,11 +62,14 @@ class RegistrationDock(QgsDockWidget):
         self.runner = StepRunner(self)
         self.last_results = {}
         self._running_folder = ""
+        self._created_folder = False
+        self._run_started = 0.0
+        self._current_step = None
         self._stage_buttons = {}
         self._build()
         self._restore_settings()
-        self.runner.progress.connect(lambda pct: self.progress.setValue(int(round(pct))))
-        self.runner.step_started.connect(lambda step: self.status.setText(f"{step.label} …"))
+        self.runner.progress.connect(self._show_progress)
+        self.runner.step_started.connect(self._step_started)
         self.runner.step_done.connect(self._load_step_layers)
         self.runner.finished.connect(self._run_ended)
         registry = QgsApplication.processingRegistry()
@@ -56,6 +83,7 @@ class RegistrationDock(QgsDockWidget):
     def _build(self):
         body = QWidget()
         box = QVBoxLayout(body)
+        box.addWidget(self._packages_box())
         box.addWidget(self._inputs_box())
         box.addWidget(self._method_box())
         box.addWidget(self._run_box())
@@ -65,6 +93,35 @@ class RegistrationDock(QgsDockWidget):
         scroll.setWidgetResizable(True)
         scroll.setWidget(body)
         self.setWidget(scroll)
+        self.scroll_area = scroll
+        guard = WheelGuard(scroll)
+        for widget in body.findChildren(QAbstractSpinBox) + body.findChildren(QComboBox):
+            guard.guard(widget)
+        # wide enough for the stage buttons and the fields: no clipped text when docked
+        scroll.setMinimumWidth(body.minimumSizeHint().width()
+                               + scroll.verticalScrollBar().sizeHint().width()
+                               + 2 * scroll.frameWidth())
+
+    def _packages_box(self):
+        """Shown only when Python packages are missing: what, and the way to install them."""
+        self.packages_box = QGroupBox(tr("Python packages"))
+        box = QVBoxLayout(self.packages_box)
+        self.packages_label = QLabel()
+        self.packages_label.setWordWrap(True)
+        self.packages_label.setStyleSheet("color: #b35900")
+        box.addWidget(self.packages_label)
+        self.install_button = QPushButton(tr("Install packages…"))
+        self.install_button.clicked.connect(self.install_requested.emit)
+        box.addWidget(self.install_button)
+        self.refresh_packages()
+        return self.packages_box
+
+    def refresh_packages(self):
+        """Say which packages are missing or unfit (the box hides when none is)."""
+        unfit = problems()
+        self.packages_label.setText(problem_text(unfit) if unfit else "")
+        self.packages_box.setVisible(bool(unfit))
+        return unfit
 
     def _inputs_box(self):
         group = QGroupBox("Inputs")
@@ -112,7 +169,7 @@ class RegistrationDock(QgsDockWidget):
         self.output_folder = QgsFileWidget()
         self.output_folder.setStorageMode(QgsFileWidget.StorageMode.GetDirectory)
         self.output_folder.setDialogTitle("Folder for the run's products")
-        self.output_folder.fileChanged.connect(self.refresh_summary)
+        self.output_folder.fileChanged.connect(self._folder_changed)
         form.addRow("Output folder", self.output_folder)
         form.addRow(self._advanced_box())
         return group
@@ -134,10 +191,12 @@ class RegistrationDock(QgsDockWidget):
         self.max_rotation.setSuffix(" °")
         form.addRow("Largest rotation", self.max_rotation)
         self.transform_model = QComboBox()
-        self.transform_model.addItems(list(CHOICES))
+        for key, label in stages.enum_options("all", "MODEL"):
+            self.transform_model.addItem(label, key)
         form.addRow("Transform model", self.transform_model)
         self.ground = QComboBox()
-        self.ground.addItems(GROUND)
+        for key, label in stages.enum_options("all", "GROUND"):
+            self.ground.addItem(label, key)
         form.addRow("Ground selection", self.ground)
         self.drop_poor = QCheckBox("Drop matches on long lines (poor anchors)")
         form.addRow(self.drop_poor)
@@ -206,7 +265,7 @@ class RegistrationDock(QgsDockWidget):
                 "output_folder": self.output_folder.filePath().strip(),
                 "max_offset": self.max_offset.value(),
                 "max_rotation": self.max_rotation.value(),
-                "model": self.transform_model.currentText(), "ground": self.ground.currentText(),
+                "model": self.transform_model.currentData(), "ground": self.ground.currentData(),
                 "drop_poor": self.drop_poor.isChecked(),
                 "write_registered": self.write_registered.isChecked()}
 
@@ -243,11 +302,10 @@ class RegistrationDock(QgsDockWidget):
             self.message("a run is in progress; wait for it or cancel it", Level.Warning)
             return False
         params = self.parameters()
-        problems = ([] if stages.available(key) else
-                    [f"{stages.ALGORITHMS[key]} is not available in this installation"])
-        problems += stages.missing_inputs(key, params)
-        if problems:
-            self.message("; ".join(problems), Level.Warning)
+        reason = stages.unavailable_reason(key)
+        refusals = ([reason] if reason else []) + stages.missing_inputs(key, params)
+        if refusals:
+            self.message("; ".join(refusals), Level.Warning)
             return False
         self._warn_unsaved_control_points()
         try:
@@ -259,6 +317,8 @@ class RegistrationDock(QgsDockWidget):
         remove_layers_of(stages.written_files(steps))
         self.last_results = {}
         self._running_folder = params["output_folder"]
+        self._created_folder = not os.path.isdir(self._running_folder)
+        self._run_started = time.time() - 1.0   # file times are whole seconds on some systems
         self.progress.setValue(0)
         self._set_running(True)
         self.runner.start(steps)
@@ -287,8 +347,34 @@ class RegistrationDock(QgsDockWidget):
         for spec in step.layers:
             add_to_group(group, spec)
 
+    def _step_started(self, step):
+        self._current_step = step
+        self.status.setText(tr("{step} …").format(step=step.label))
+
+    def _show_progress(self, pct):
+        """Progress bar and a status naming the stage at work (a full run is one step:
+        its stage is the first whose files are not yet written in this run)."""
+        self.progress.setValue(int(round(pct)))
+        step = self._current_step
+        if step is None:
+            return
+        text = step.label
+        if step.alg_id == stages.ALGORITHMS["all"]:
+            stage = stages.stage_at_work(self._running_folder, self._run_started)
+            if stage:
+                text = tr("{step}: {stage}").format(step=step.label, stage=stages.STAGES[stage])
+        self.status.setText(f"{text} … {int(round(pct))} %")
+
+    def _folder_changed(self, *_):
+        if not self.runner.is_running():
+            self.status.setText(tr("Ready."))   # a message about another folder is stale
+        self.refresh_summary()
+
     def _run_ended(self, ok, message):
         self._set_running(False)
+        self._current_step = None
+        if not ok:
+            self._remove_empty_folder()
         self.refresh_summary()
         if ok:
             self.status.setText("Done.")
@@ -304,6 +390,15 @@ class RegistrationDock(QgsDockWidget):
             self.status.setText(message)
             self.message(message, Level.Critical)
 
+    def _remove_empty_folder(self):
+        """A failed run leaves no empty output folder that it created."""
+        folder = self._running_folder
+        if self._created_folder and os.path.isdir(folder):
+            for root, dirs, names in os.walk(folder, topdown=False):
+                if names:
+                    return
+                os.rmdir(root)
+
     def _set_running(self, running):
         self.cancel_button.setEnabled(running)
         self.update_buttons(running=running)
@@ -313,10 +408,14 @@ class RegistrationDock(QgsDockWidget):
         running = self.runner.is_running() if running is None else running
         folder = self.output_folder.filePath().strip()
         for i, (key, button) in enumerate(self._stage_buttons.items()):
-            ok = stages.available(key)
-            button.setEnabled(ok and not running)
-            button.setToolTip(stages.ALGORITHMS[key] + ("" if ok else " is not available"))
-            mark = "✓ " if folder and stages.done(key, folder) else ""
+            reason = stages.unavailable_reason(key)
+            button.setEnabled(not reason and not running)
+            outdated = bool(folder) and stages.outdated(key, folder)
+            tip = reason or stages.ALGORITHMS[key]
+            if outdated:
+                tip += tr(" — outdated: an earlier stage ran again since; run this one again")
+            button.setToolTip(tip)
+            mark = "✓ " if folder and stages.current(key, folder) else ""
             button.setText(f"{mark}{i + 1} {stages.STAGES[key]}")
         self.run_all_button.setEnabled(stages.available("all") and not running)
         f = stages.files(folder) if folder else {}
@@ -328,7 +427,9 @@ class RegistrationDock(QgsDockWidget):
     def summary(self):
         """Figures of the output folder's products (ui.summary.folder_summary)."""
         folder = self.output_folder.filePath().strip()
-        return folder_summary(folder) if folder and os.path.isdir(folder) else {}
+        if not folder or not os.path.isdir(folder):
+            return {}
+        return folder_summary(folder, skip=stages.stale_files(folder))
 
     def refresh_summary(self, *_):
         self.summary_label.setText(summary_html(self.summary()))
@@ -345,7 +446,11 @@ class RegistrationDock(QgsDockWidget):
             self.message("no report in the output folder yet; run the Assess stage",
                          Level.Warning)
             return False
-        return QDesktopServices.openUrl(QUrl.fromLocalFile(path))
+        if not QDesktopServices.openUrl(QUrl.fromLocalFile(path)):
+            self.message(tr("no web browser could be started; open the report yourself: "
+                            "{path}").format(path=path), Level.Warning)
+            return False
+        return True
 
     def message(self, text, level=Level.Info):
         """To the QGIS log always, and to the message bar when there is a QGIS window."""

@@ -2,9 +2,12 @@
 import os
 from dataclasses import dataclass
 
-from qgis.core import (QgsContrastEnhancement, QgsLineSymbol, QgsProject, QgsRasterLayer,
-                       QgsRasterMinMaxOrigin, QgsRasterRange, QgsSingleBandGrayRenderer,
-                       QgsSingleSymbolRenderer, QgsVectorLayer)
+from qgis.core import (QgsContrastEnhancement, QgsLineSymbol, QgsPalettedRasterRenderer,
+                       QgsProject, QgsRasterLayer, QgsRasterMinMaxOrigin, QgsRasterRange,
+                       QgsSingleBandGrayRenderer, QgsSingleSymbolRenderer, QgsVectorLayer)
+from qgis.PyQt.QtGui import QColor
+
+from ..core.classes import CLASSES
 
 GROUP_PREFIX = "Registration: "
 
@@ -27,8 +30,11 @@ def style_intensity(layer):
 
 
 def style_semantic(layer):
-    """Class rasters keep their colour table; background (0) becomes transparent."""
+    """Class rasters in the class colours; the legend lists the 13 classes, not the 256 entries
+    of the file's colour table; background (0) is not drawn."""
     layer.dataProvider().setUserNoDataValue(1, [QgsRasterRange(0, 0)])
+    classes = [QgsPalettedRasterRenderer.Class(c.id, QColor(*c.color), c.label) for c in CLASSES]
+    layer.setRenderer(QgsPalettedRasterRenderer(layer.dataProvider(), 1, classes))
 
 
 def style_candidates(layer):

@@ -19,6 +19,7 @@ DRAG_START_PX = 4  # a press that moves less than this is a click, not a drag
 PICK_SOURCE = ("Click the feature on the point-cloud intensity raster (source), or drag an "
                "end to move it; right click an end to delete its pair.")
 PICK_DESTINATION = "Now click the same feature on the ortho (destination); Esc cancels."
+NO_LAYER = "Choose or create a control-point layer first (the editor's Layer field)."
 
 
 def _band(canvas, geometry, colour, icon=None, width=1):
@@ -123,6 +124,10 @@ class ControlPointMapTool(QgsMapTool):
             return None
         if button != Qt.MouseButton.LeftButton:
             return None
+        if self.model.layer is None:   # e.g. the layer was removed while picking
+            self.cancel_pending()
+            self.status.emit(NO_LAYER)
+            return None
         if self.pending_source is None:
             self.add_source_point(point)
             return None
@@ -182,10 +187,13 @@ class ControlPointMapTool(QgsMapTool):
         press, dragging = self._press, self._dragging
         self._press, self._dragging = None, False
         self.drag_band.reset(Geometry.LineGeometry)
-        if dragging and press is not None and press[1] is not None:
-            self.move_end(*press[1], point)
-        else:
-            self.click(point, event.button())
+        try:
+            if dragging and press is not None and press[1] is not None:
+                self.move_end(*press[1], point)
+            else:
+                self.click(point, event.button())
+        except RuntimeError as exc:   # an edit the layer refused: say so, no traceback
+            self.status.emit(str(exc))
 
     def keyPressEvent(self, event):  # noqa: N802 (QGIS API)
         if event.key() == Qt.Key.Key_Escape:

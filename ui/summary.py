@@ -3,6 +3,7 @@
 Read from the files themselves, so the summary is the same whether the stages ran one by one,
 all at once, or in an earlier session.
 """
+import html
 import json
 import os
 from collections import Counter
@@ -39,7 +40,8 @@ def _transform(path):
             "shift": (float(tx - ox), float(ty - oy)), "rotation_deg": parts["rotation_deg"],
             "scale_ppm": 1e6 * ((parts["scale_x"] + parts["scale_y"]) / 2 - 1.0),
             "model": doc.get("model"), "auto": "model_selection" in doc,
-            "refinement": doc.get("refinement") or {}, "warnings": doc.get("warnings") or []}
+            "refinement": doc.get("refinement") or {}, "warnings": doc.get("warnings") or [],
+            "verification": doc.get("verification")}
 
 
 def _accuracy(path):
@@ -49,9 +51,10 @@ def _accuracy(path):
             for group in ("control", "check")}
 
 
-def folder_summary(folder):
-    """Figures of the products present in `folder` (keys only for files that exist)."""
-    f = files(folder)
+def folder_summary(folder, skip=()):
+    """Figures of the products present in `folder` (keys only for files that exist), leaving
+    out the FILES keys in `skip` (products of outdated stages)."""
+    f = {k: ("" if k in skip else v) for k, v in files(folder).items()}
     out = {}
     if os.path.exists(f["intensity"]):
         layer = QgsRasterLayer(f["intensity"], "")
@@ -101,6 +104,7 @@ def summary_rows(s):
                                    f"scale {t['scale_ppm']:+.0f} ppm"))
         rows.append(("Model", f"{t['model']}{' (auto)' if t['auto'] else ''}"))
         rows.append(("Refinement", _refinement(t["refinement"])))
+        rows += _verification(t["verification"])
         rows += [("Warning", w) for w in t["warnings"]]
     if "accuracy" in s:
         for group in ("control", "check"):
@@ -108,6 +112,22 @@ def summary_rows(s):
             if a["n"]:
                 rows.append((f"{group.capitalize()} RMSE", f"{_cm(a['rmse_2d'])} "
                                                            f"({a['n']} points)"))
+    return rows
+
+
+# verdict of the transform's verification block → colour of its line
+VERDICT_COLOURS = {"ok": "#1a7f37", "doubtful": "#d97700", "failed": "#c62828"}
+
+
+def _verification(v):
+    """Rows of a transform's `verification` block: the verdict in its colour, then each
+    reason (nothing when the block is absent)."""
+    if not isinstance(v, dict) or "verdict" not in v:
+        return []
+    verdict = str(v["verdict"])
+    rows = [("Verification", verdict, VERDICT_COLOURS.get(verdict, "#7f7f7f"))]
+    rows += [("", str(r), VERDICT_COLOURS.get(verdict, "#7f7f7f"))
+             for r in v.get("reasons") or []]
     return rows
 
 
@@ -134,6 +154,10 @@ def summary_html(s):
     rows = summary_rows(s)
     if not rows:
         return "<i>No results in this folder yet.</i>"
-    body = "".join(f"<tr><td><b>{label}</b>&nbsp;&nbsp;</td><td>{value}</td></tr>"
-                   for label, value in rows)
-    return f"<table>{body}</table>"
+    body = []
+    for label, value, *colour in rows:
+        text = html.escape(value)
+        if colour:   # a verdict line: bold, in the verdict's colour
+            text = f"<b style='color:{colour[0]}'>{text}</b>"
+        body.append(f"<tr><td><b>{html.escape(label)}</b>&nbsp;&nbsp;</td><td>{text}</td></tr>")
+    return f"<table>{''.join(body)}</table>"

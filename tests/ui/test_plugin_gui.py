@@ -15,7 +15,13 @@ def test_init_gui_and_unload(qgis_iface, semreg_provider, monkeypatch):
                         raising=False)
     plugin = classFactory(qgis_iface)
     plugin.initGui()
-    assert [a.text() for a in plugin.actions] == ["Semantic Registration", "Control points"]
+    names = ["Semantic Registration", "Control points", "Install Python packages…"]
+    assert [a.text() for a in plugin.actions] == names
+    assert plugin.toolbar_actions == plugin.actions[:2]
+    # each action its own icon (the toolbar buttons were alike)
+    images = [a.icon().pixmap(32, 32).toImage() for a in plugin.actions]
+    assert all(not i.isNull() for i in images)
+    assert images[0] != images[1] and images[1] != images[2]
     plugin.actions[0].trigger()
     plugin.actions[1].trigger()
     assert isinstance(plugin.dock, RegistrationDock) and isinstance(plugin.editor,
@@ -26,7 +32,7 @@ def test_init_gui_and_unload(qgis_iface, semreg_provider, monkeypatch):
     dock, editor = plugin.dock, plugin.editor
     plugin.unload()
     assert removed["docks"] == [dock, editor]
-    assert removed["menus"] == ["Semantic Registration", "Control points"]
+    assert removed["menus"] == names
     assert qgis_iface.mapCanvas().mapTool() is None
     assert plugin.actions == [] and plugin.dock is None
     # the session's provider was registered before the plugin: unload leaves it alone
