@@ -48,8 +48,11 @@ class PackageInstaller(QObject):
     progress = pyqtSignal(int)       # 0..100
     finished = pyqtSignal(bool, str)
 
-    def __init__(self, profile_dir, python=None, parent=None):
+    def __init__(self, profile_dir, python=None, env=None, parent=None):
+        """`env`: variables to set for pip (None as a value removes one), e.g. to keep the
+        user's pip configuration out of an offline install."""
         super().__init__(parent)
+        self.env = dict(env or {})
         self.target = deps.packages_folder(profile_dir)
         self.staging = self.target + ".new"
         self.python = python or deps.python_executable()
@@ -92,6 +95,11 @@ class PackageInstaller(QObject):
         env = QProcessEnvironment.systemEnvironment()
         env.insert("PIP_DISABLE_PIP_VERSION_CHECK", "1")
         env.insert("PYTHONUNBUFFERED", "1")
+        for name, value in self.env.items():
+            if value is None:
+                env.remove(name)
+            else:
+                env.insert(name, value)
         process.setProcessEnvironment(env)
         process.setProcessChannelMode(QProcess.ProcessChannelMode.SeparateChannels)
         process.readyReadStandardError.connect(self._read_stderr)

@@ -37,7 +37,8 @@ class SemregAlgorithm(QgsProcessingAlgorithm):
         return self.tr(self.DISPLAY)
 
     def group(self):
-        return self.tr(self.GROUP)
+        # one context for the groups every algorithm shares
+        return QCoreApplication.translate("SemregAlgorithm", self.GROUP)
 
     def groupId(self):  # noqa: N802 (QGIS API name)
         return self.GROUP.lower().replace(" ", "_")

@@ -13,7 +13,7 @@ from qgis.core import QgsProcessingModelAlgorithm, QgsProcessingProvider
 from qgis.PyQt.QtCore import QCoreApplication
 from qgis.PyQt.QtGui import QIcon
 
-from ..installer.deps import INSTALLER_HINT, module_requirement
+from ..installer.deps import INSTALLER_HINT, module_requirement, problems
 from ..installer.literals import module_constants
 from .base import MissingPackageAlgorithm, SemregAlgorithm
 
@@ -33,6 +33,10 @@ ALGORITHMS = [("alg_synthetic_scene", "SyntheticSceneAlgorithm"),
 MODEL_NAMES = {"registerchain": "Register, stage by stage (model)"}
 
 
+def tr(text):
+    return QCoreApplication.translate("SemregProvider", text)
+
+
 def _class_constants(module, cls):
     """NAME, DISPLAY, GROUP of an algorithm class read from its source (it cannot be imported)."""
     values = {"GROUP": SemregAlgorithm.GROUP}
@@ -42,13 +46,18 @@ def _class_constants(module, cls):
 
 
 def unavailable_reason(exc):
-    """What a user reads when an algorithm's module failed to import."""
+    """What a user reads when an algorithm's module failed to import: the package it needs,
+    every package missing or unfit here (one missing import hides the next), the installer."""
     missing = getattr(exc, "name", None) if isinstance(exc, ModuleNotFoundError) else None
     req = module_requirement(missing) if missing else None
-    what = (f"the Python package {req.name} is not installed" if req is not None else
-            f"a Python package failed to load ({type(exc).__name__}: {exc})")
-    return (QCoreApplication.translate("SemregProvider", "This algorithm cannot run: {what}; "
-                                       "{hint}.").format(what=what, hint=INSTALLER_HINT))
+    what = (tr("needs the Python package {name}, which is not installed").format(name=req.name)
+            if req is not None else
+            tr("cannot load a Python package ({error})").format(error=f"{type(exc).__name__}: "
+                                                                     f"{exc}"))
+    unfit = ", ".join(s.requirement.name for s in problems())
+    also = tr(" (missing or unfit here: {names})").format(names=unfit) if unfit else ""
+    return tr("This algorithm {what}{also}. {hint}.").format(
+        what=what, also=also, hint=INSTALLER_HINT[0].upper() + INSTALLER_HINT[1:])
 
 
 def load_algorithm(module, cls):
@@ -65,7 +74,7 @@ class ChainModel(QgsProcessingModelAlgorithm):
 
     def displayName(self):  # noqa: N802 (QGIS API name)
         name = MODEL_NAMES.get(self.name())
-        return QCoreApplication.translate("SemregProvider", name) if name else self.name()
+        return tr(name) if name else self.name()
 
     def createInstance(self):  # noqa: N802 (QGIS API name)
         copy = ChainModel()
@@ -84,11 +93,10 @@ class SemregProvider(QgsProcessingProvider):
         return self.ID
 
     def name(self):
-        return QCoreApplication.translate("SemregProvider", "Semantic registration")
+        return tr("Semantic registration")
 
     def longName(self):  # noqa: N802 (QGIS API name)
-        return QCoreApplication.translate(
-            "SemregProvider", "Semantic registration of MLS point clouds to UAV orthophotos")
+        return tr("Semantic registration of MLS point clouds to UAV orthophotos")
 
     def icon(self):
         return QIcon(ICON)

@@ -3,7 +3,7 @@
 set -euo pipefail
 cd "$(dirname "$0")/.."
 
-APT_PKGS="qgis python3-qgis qgis-providers xvfb python3-venv python3-scipy python3-gdal python3-dev build-essential libgeos-dev"
+APT_PKGS="qgis python3-qgis qgis-providers xvfb python3-venv python3-scipy python3-gdal python3-dev build-essential libgeos-dev qttools5-dev-tools python3-pip"
 missing=""
 for p in $APT_PKGS; do
   dpkg-query -W -f='${Status}' "$p" 2>/dev/null | grep -q "install ok installed" || missing="$missing $p"

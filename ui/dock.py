@@ -124,58 +124,58 @@ class RegistrationDock(QgsDockWidget):
         return unfit
 
     def _inputs_box(self):
-        group = QGroupBox("Inputs")
+        group = QGroupBox(tr("Inputs"))
         form = QFormLayout(group)
         self.ortho_combo = QgsMapLayerComboBox()
         self.ortho_combo.setFilters(QgsMapLayerProxyModel.Filter.RasterLayer)
         self.ortho_combo.setAllowEmptyLayer(True)
-        self.ortho_combo.setToolTip("The UAV orthophoto (reference).")
-        form.addRow("Orthophoto", self.ortho_combo)
+        self.ortho_combo.setToolTip(tr("The UAV orthophoto (reference)."))
+        form.addRow(tr("Orthophoto"), self.ortho_combo)
         self.pc_files = QgsFileWidget()
         self.pc_files.setStorageMode(QgsFileWidget.StorageMode.GetMultipleFiles)
         self.pc_files.setFilter("LAS/LAZ point clouds (*.las *.laz *.LAS *.LAZ)")
-        self.pc_files.setDialogTitle("Point-cloud files of the drive")
+        self.pc_files.setDialogTitle(tr("Point-cloud files of the drive"))
         self.pc_files.fileChanged.connect(self._remember_pointcloud_folder)
-        form.addRow("Point cloud files", self.pc_files)
+        form.addRow(tr("Point cloud files"), self.pc_files)
         self.pc_layer = QgsMapLayerComboBox()
         self.pc_layer.setFilters(QgsMapLayerProxyModel.Filter.PointCloudLayer)
         self.pc_layer.setAllowEmptyLayer(True)
-        self.pc_layer.setToolTip("Used when no file is chosen above: the layer's LAS/LAZ file.")
-        form.addRow("… or layer", self.pc_layer)
+        self.pc_layer.setToolTip(tr("Used when no file is chosen above: the layer's LAS/LAZ file."))
+        form.addRow(tr("… or layer"), self.pc_layer)
         self.cp_combo = QgsMapLayerComboBox()
         self.cp_combo.setFilters(QgsMapLayerProxyModel.Filter.PointLayer)
         self.cp_combo.setAllowEmptyLayer(True)
         self.cp_combo.setToolTip("Control/check points to assess the result on (optional for "
                                  "a full run: the kept matches are used otherwise).")
-        form.addRow("Control points", self.cp_combo)
+        form.addRow(tr("Control points"), self.cp_combo)
         return group
 
     def _method_box(self):
-        group = QGroupBox("Method")
+        group = QGroupBox(tr("Method"))
         form = QFormLayout(group)
         self.preset = QComboBox()
         for key, (label, _) in stages.PRESETS.items():
             self.preset.addItem(label, key)
         self.preset.currentIndexChanged.connect(self.save_settings)
-        form.addRow("Preset", self.preset)
+        form.addRow(tr("Preset"), self.preset)
         self.cell_size = QgsDoubleSpinBox()
         self.cell_size.setRange(0.0, 10.0)
         self.cell_size.setDecimals(3)
         self.cell_size.setSingleStep(0.01)
         self.cell_size.setSuffix(" m")
-        self.cell_size.setSpecialValueText("ortho's pixel size")
+        self.cell_size.setSpecialValueText(tr("ortho's pixel size"))
         self.cell_size.setClearValue(0.0)
-        form.addRow("Cell size", self.cell_size)
+        form.addRow(tr("Cell size"), self.cell_size)
         self.output_folder = QgsFileWidget()
         self.output_folder.setStorageMode(QgsFileWidget.StorageMode.GetDirectory)
-        self.output_folder.setDialogTitle("Folder for the run's products")
+        self.output_folder.setDialogTitle(tr("Folder for the run's products"))
         self.output_folder.fileChanged.connect(self._folder_changed)
-        form.addRow("Output folder", self.output_folder)
+        form.addRow(tr("Output folder"), self.output_folder)
         form.addRow(self._advanced_box())
         return group
 
     def _advanced_box(self):
-        group = QgsCollapsibleGroupBox("Advanced")
+        group = QgsCollapsibleGroupBox(tr("Advanced"))
         group.setCollapsed(True)
         form = QFormLayout(group)
         self.max_offset = QgsDoubleSpinBox()
@@ -183,29 +183,29 @@ class RegistrationDock(QgsDockWidget):
         self.max_offset.setValue(3.0)
         self.max_offset.setClearValue(3.0)
         self.max_offset.setSuffix(" m")
-        form.addRow("Largest offset", self.max_offset)
+        form.addRow(tr("Largest offset"), self.max_offset)
         self.max_rotation = QgsDoubleSpinBox()
         self.max_rotation.setRange(0.0, 180.0)
         self.max_rotation.setValue(30.0)
         self.max_rotation.setClearValue(30.0)
         self.max_rotation.setSuffix(" °")
-        form.addRow("Largest rotation", self.max_rotation)
+        form.addRow(tr("Largest rotation"), self.max_rotation)
         self.transform_model = QComboBox()
         for key, label in stages.enum_options("all", "MODEL"):
             self.transform_model.addItem(label, key)
-        form.addRow("Transform model", self.transform_model)
+        form.addRow(tr("Transform model"), self.transform_model)
         self.ground = QComboBox()
         for key, label in stages.enum_options("all", "GROUND"):
             self.ground.addItem(label, key)
-        form.addRow("Ground selection", self.ground)
-        self.drop_poor = QCheckBox("Drop matches on long lines (poor anchors)")
+        form.addRow(tr("Ground selection"), self.ground)
+        self.drop_poor = QCheckBox(tr("Drop matches on long lines (poor anchors)"))
         form.addRow(self.drop_poor)
-        self.write_registered = QCheckBox("Full run also writes the registered LAZ")
+        self.write_registered = QCheckBox(tr("Full run also writes the registered LAZ"))
         form.addRow(self.write_registered)
         return group
 
     def _run_box(self):
-        group = QGroupBox("Run")
+        group = QGroupBox(tr("Run"))
         box = QVBoxLayout(group)
         grid = QGridLayout()
         for i, key in enumerate(stages.STAGES):
@@ -214,8 +214,8 @@ class RegistrationDock(QgsDockWidget):
             grid.addWidget(button, i // 3, i % 3)
             self._stage_buttons[key] = button
         box.addLayout(grid)
-        self.run_all_button = QPushButton("Run all stages")
-        self.run_all_button.setToolTip("semreg:register: every stage in one background run.")
+        self.run_all_button = QPushButton(tr("Run all stages"))
+        self.run_all_button.setToolTip(tr("semreg:register: every stage in one background run."))
         self.run_all_button.clicked.connect(self.run_all)
         box.addWidget(self.run_all_button)
         row = QHBoxLayout()
@@ -223,29 +223,29 @@ class RegistrationDock(QgsDockWidget):
         self.progress.setRange(0, 100)
         self.progress.setValue(0)
         row.addWidget(self.progress, 1)
-        self.cancel_button = QPushButton("Cancel")
+        self.cancel_button = QPushButton(tr("Cancel"))
         self.cancel_button.setEnabled(False)
         self.cancel_button.clicked.connect(self.cancel)
         row.addWidget(self.cancel_button)
         box.addLayout(row)
-        self.status = QLabel("Ready.")
+        self.status = QLabel(tr("Ready."))
         self.status.setWordWrap(True)
         box.addWidget(self.status)
         return group
 
     def _result_box(self):
-        group = QGroupBox("Result")
+        group = QGroupBox(tr("Result"))
         box = QVBoxLayout(group)
         self.summary_label = QLabel()
         self.summary_label.setWordWrap(True)
         box.addWidget(self.summary_label)
         row = QHBoxLayout()
-        self.apply_button = QPushButton("Apply to point cloud")
+        self.apply_button = QPushButton(tr("Apply to point cloud"))
         self.apply_button.setToolTip("semreg:applytransform: registered copies of the LAS/LAZ "
                                      "files in <output folder>/registered.")
         self.apply_button.clicked.connect(self.apply_transform)
         row.addWidget(self.apply_button)
-        self.report_button = QPushButton("Open report")
+        self.report_button = QPushButton(tr("Open report"))
         self.report_button.clicked.connect(self.open_report)
         row.addWidget(self.report_button)
         box.addLayout(row)
@@ -332,7 +332,7 @@ class RegistrationDock(QgsDockWidget):
 
     def cancel(self):
         if self.runner.is_running():
-            self.status.setText("Cancelling …")
+            self.status.setText(tr("Cancelling …"))
             self.runner.cancel()
 
     def _warn_unsaved_control_points(self):
@@ -377,13 +377,13 @@ class RegistrationDock(QgsDockWidget):
             self._remove_empty_folder()
         self.refresh_summary()
         if ok:
-            self.status.setText("Done.")
+            self.status.setText(tr("Done."))
             files = self.last_results.get("OUTPUT_FILES")
             detail = ", ".join(files) if files else summary_line(self.summary())
             self.message(detail or "finished", Level.Success)
             self.run_finished.emit(self._running_folder)
         elif message == "cancelled":
-            self.status.setText("Cancelled; no partial output was kept.")
+            self.status.setText(tr("Cancelled; no partial output was kept."))
             self.progress.setValue(0)
             self.message("run cancelled", Level.Info)
         else:

@@ -28,9 +28,9 @@ def tr(text):
 
 
 # preset key → (label, matching method of semreg:matchfeatures / semreg:register)
-PRESETS = {"fast": ("Fast (XFeat + LighterGlue)", "xfeat_lighterglue"),
-           "accurate": ("Accurate (ALIKED + LightGlue)", "aliked_lightglue"),
-           "classical": ("Classical (SIFT + FLANN)", "sift_flann")}
+PRESETS = {"fast": (tr("Fast (XFeat + LighterGlue)"), "xfeat_lighterglue"),
+           "accurate": (tr("Accurate (ALIKED + LightGlue)"), "aliked_lightglue"),
+           "classical": (tr("Classical (SIFT + FLANN)"), "sift_flann")}
 STAGES = {"rasterize": tr("Rasterize"), "segment": tr("Segment"), "match": tr("Match"),
           "filter": tr("Filter"), "estimate": tr("Estimate"), "assess": tr("Assess")}
 ALGORITHMS = {"rasterize": "semreg:rasterizepointcloud", "segment": "semreg:segmentmarkings",
