@@ -1681,17 +1681,32 @@
       <translation>Recalage, étape par étape (modèle)</translation>
     </message>
     <message>
-      <location filename="../processing/provider.py" line="50" />
-      <source>This algorithm cannot run: {what}; {hint}.</source>
-      <translation>Cet algorithme ne peut pas s'exécuter : {what} ; {hint}.</translation>
+      <location filename="../processing/provider.py" line="53" />
+      <source>needs the Python package {name}, which is not installed</source>
+      <translation type="unfinished" />
     </message>
     <message>
-      <location filename="../processing/provider.py" line="87" />
+      <location filename="../processing/provider.py" line="55" />
+      <source>cannot load a Python package ({error})</source>
+      <translation type="unfinished" />
+    </message>
+    <message>
+      <location filename="../processing/provider.py" line="58" />
+      <source> (missing or unfit here: {names})</source>
+      <translation type="unfinished" />
+    </message>
+    <message>
+      <location filename="../processing/provider.py" line="59" />
+      <source>This algorithm {what}{also}. {hint}.</source>
+      <translation type="unfinished" />
+    </message>
+    <message>
+      <location filename="../processing/provider.py" line="96" />
       <source>Semantic registration</source>
       <translation>Recalage sémantique</translation>
     </message>
     <message>
-      <location filename="../processing/provider.py" line="90" />
+      <location filename="../processing/provider.py" line="99" />
       <source>Semantic registration of MLS point clouds to UAV orthophotos</source>
       <translation>Recalage sémantique de nuages de points MLS sur des orthophotos de drone</translation>
     </message>

@@ -268,17 +268,28 @@ def plan(exclude=None, requirements=REQUIREMENTS):
 
 
 def _remove_distribution(staging, dist):
-    """Remove a distribution pip put into `staging`, file by file from its RECORD."""
+    """Remove a distribution pip put into `staging`, file by file from its RECORD. Only paths
+    inside `staging` are touched (a RECORD also lists scripts as ../../bin/...)."""
+    root = os.path.realpath(staging)
     tops = set()
     for f in dist.files or []:
-        target = os.path.join(staging, str(f))
-        tops.add(str(f).replace("\\", "/").split("/")[0])
+        target = os.path.realpath(os.path.join(root, str(f)))
+        if not target.startswith(root + os.sep):
+            continue
+        tops.add(os.path.relpath(target, root).split(os.sep)[0])
         if os.path.isfile(target):
             os.remove(target)
-    for top in tops:   # the now empty package folders, the .dist-info, *.libs
-        full = os.path.join(staging, top)
-        if os.path.isdir(full):
+    for top in tops:   # the package folders, the .dist-info, *.libs: empty of its files now
+        full = os.path.join(root, top)
+        if os.path.isdir(full) and (top.endswith((".dist-info", ".libs")) or
+                                    _only_caches(full)):
             shutil.rmtree(full, ignore_errors=True)
+
+
+def _only_caches(folder):
+    """Whether `folder` holds no file but compiled caches (what is left of a removed package)."""
+    return not any(n for _, _, names in os.walk(folder) for n in names
+                   if not n.endswith(".pyc"))
 
 
 def finish(staging, requirements=REQUIREMENTS):
@@ -289,10 +300,12 @@ def finish(staging, requirements=REQUIREMENTS):
     pruned = []
     for dist in list(importlib.metadata.distributions(path=[staging])):
         name = dist.metadata["Name"]
+        if not name:   # a stray folder without metadata: not pip's to judge
+            continue
         have = _distribution(name, outside)
         if have is not None and (have.version == dist.version or name.lower() in KEEP):
-            _remove_distribution(staging, dist)
             pruned.append(f"{name} {dist.version}")
+            _remove_distribution(staging, dist)
     reqs, _ = parse_requirements(requirements)
     modules = [m for r in reqs for m in r.modules]
     code = ("import importlib, json, sys\n"

@@ -3,6 +3,7 @@ import shutil
 
 import pytest
 from qgis.core import QgsApplication, QgsProject, QgsRasterLayer, QgsVectorLayer
+from qgis.PyQt import sip
 from qgis.PyQt.QtCore import QEventLoop, QTimer
 
 
@@ -81,7 +82,7 @@ def editor(qgis_iface, qgis_canvas, qgis_parent, cp_layer):
     widget.layer_combo.setLayer(cp_layer)
     yield widget
     widget.unload()
-    if cp_layer.isEditable():
+    if not sip.isdeleted(cp_layer) and cp_layer.isEditable():   # a test may remove it
         cp_layer.rollBack()
     widget.deleteLater()
     # a visible canvas renders in the background: stop before the next test drops layers

@@ -6,6 +6,7 @@ import pytest
 from qgis.core import Qgis
 
 from semantic_registration.core.assess import assess
+from semantic_registration.core.classes import CLASSES
 from semantic_registration.core.controlpoints import read_gpkg
 from semantic_registration.core.estimate import fit_transform
 from semantic_registration.core.match.refine import refine_fit
@@ -166,17 +167,32 @@ def test_full_run_then_apply(dock, wait, tmp_path, cp_layer, test_scene, qgis_if
     dock.max_rotation.setValue(0.0)
     dock.cp_combo.setLayer(cp_layer)
     folder = str(tmp_path / "run")
-    finished = []
+    finished, texts = [], []
     dock.run_finished.connect(finished.append)
+    dock.runner.progress.connect(lambda _: texts.append(dock.status.text()))
     assert dock.run_all()
     ok, message = wait(dock.runner, 600)
     assert ok, message
     assert finished == [folder]
-    layers = group_layers(run_group(folder))
+    # the status line named the stage at work, in pipeline order
+    named = [k for k, label in stages.STAGES.items()
+             if any(t.startswith(f"Register (all stages): {label} …") for t in texts)]
+    assert named[:2] == ["rasterize", "segment"] and "match" in named, texts[::10]
+    group = run_group(folder)
+    layers = group_layers(group)
     assert set(layers) == {stages.LAYERS[k][0] for k in stages.REGISTER_LAYERS}
-    assert not run_group(folder).findLayer(layers["Ortho markings raster"]) \
-        .itemVisibilityChecked()  # class rasters start hidden
-    assert all(stages.done(k, folder) for k in stages.STAGES)
+    # first view: the kept matches over the markings; the rest in the group, switched off
+    shown = {name for name, layer in layers.items()
+             if group.findLayer(layer).itemVisibilityChecked()}
+    assert shown == {"Kept matches", "Ortho markings", "Intensity markings"}
+    # legends list what is there: 13 classes, no reasons for kept, no 'kept' for rejected
+    legend = layers["Ortho markings raster"].renderer().legendSymbologyItems()
+    assert [label for label, _ in legend] == [c.label for c in CLASSES]
+    assert [c.value() for c in layers["Kept matches"].renderer().categories()] == ["kept"]
+    rejected = [c.value() for c in layers["Rejected matches"].renderer().categories()]
+    assert rejected and "kept" not in rejected
+    assert set(rejected) == {f["reason"] for f in layers["Rejected matches"].getFeatures()}
+    assert all(stages.current(k, folder) for k in stages.STAGES)
     _check_chain(folder, test_scene, cp_layer)
 
     assert dock.apply_transform()
@@ -197,7 +213,10 @@ def test_a_failing_stage_reports_the_engine_message(dock, wait, tmp_path, qgis_i
     assert "broken.laz" in message and "broken.laz" in dock.status.text()
     assert "broken.laz" in qgis_iface.messageBar().get_messages(Qgis.MessageLevel.Critical)[-1]
     assert not os.path.exists(stages.files(str(tmp_path / "run"))["intensity"])
+    assert not os.path.exists(tmp_path / "run")   # the failed run left no empty folder
     assert dock.run_all_button.isEnabled()  # ready for the next try
+    dock.output_folder.setFilePath(str(tmp_path / "other"))
+    assert dock.status.text() == "Ready."  # no stale line about another folder
 
 
 def test_shutdown_mid_run_waits_for_the_task(dock, tmp_path):
