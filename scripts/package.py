@@ -42,7 +42,9 @@ FORBIDDEN_FILES = re.compile(r"(\.pyc$|\.ts$|^\.|/\.|Makefile$|pytest\.ini$|ruff
                              r"requirements-dev\.txt$)")
 
 
-def metadata(path=os.path.join(REPO, "metadata.txt"), text=None):
+def metadata(path=None, text=None):
+    """metadata.txt's [general] keys (of the checkout, or of `text`)."""
+    path = path or os.path.join(REPO, "metadata.txt")
     parser = configparser.ConfigParser(interpolation=None)
     parser.optionxform = str
     if text is None:

@@ -62,7 +62,8 @@ def test_zip_follows_the_repository_rules(plugin_zip):
                     "installer/deps.py", "processing/models/register_chain.model3"):
         assert f"{NAME}/{shipped}" in names, shipped
     for dev in ("tests/", "bench/", "tools/", "docs/", "scripts/", ".ci/", "Makefile",
-                "pytest.ini", "requirements-dev.txt", ".gitignore", "i18n/semantic_registration_fr.ts"):
+                "pytest.ini", "requirements-dev.txt", ".gitignore",
+                "i18n/semantic_registration_fr.ts"):
         assert not any(n.startswith(f"{NAME}/{dev}") for n in names), dev
     assert meta["version"] == package.version() and meta["qgisMinimumVersion"] == "3.22"
     assert meta["hasProcessingProvider"] == "yes" and meta["changelog"].strip()
