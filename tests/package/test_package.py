@@ -4,7 +4,6 @@ Runs the real `make package` code, the real qgis_process.bin of the system QGIS 
 system Python (/usr/bin/python3, no venv, none of the plugin's packages), and the real pip
 against a local folder of wheels (offline: no index, no pip configuration).
 """
-import hashlib
 import importlib.util
 import json
 import os
@@ -155,25 +154,6 @@ def test_register_fails_naming_the_package_and_the_installer(fresh_profile, tmp_
         assert name in text, name
     assert "Install Python packages" in text
     assert not (tmp_path / "o").exists()
-
-
-@pytest.fixture(scope="session")
-def wheelhouse():
-    """A folder of wheels for requirements.txt, as README tells offline users to make one
-    (shapely built here from source); kept between runs, keyed by the requirements."""
-    reqs = (REPO / "requirements.txt").read_bytes()
-    numpy = subprocess.run([SYSTEM_PYTHON, "-c", "import numpy; print(numpy.__version__)"],
-                           capture_output=True, text=True, check=True).stdout.strip()
-    key = hashlib.sha256(reqs + numpy.encode()).hexdigest()[:12]
-    folder = Path(f"/tmp/semreg-wheelhouse-{key}")
-    if not (folder / "complete").exists():
-        constraints = folder.with_suffix(".constraints.txt")
-        constraints.write_text(f"numpy=={numpy}\n")
-        subprocess.run([sys.executable, "-m", "pip", "wheel", "-q", "-w", str(folder), "-c",
-                        str(constraints), "-r", str(REPO / "requirements.txt")], check=True,
-                       timeout=1800)
-        (folder / "complete").write_text("")
-    return folder
 
 
 def test_installer_offline_then_the_scene_registers(fresh_profile, wheelhouse, qgis_app,
