@@ -233,10 +233,9 @@ def _remove_leftovers(folder):
 
 
 def python_executable():
-    """The Python interpreter of this QGIS: inside QGIS, sys.executable is QGIS itself."""
-    exe = sys.executable
-    if os.path.basename(exe).lower().startswith("python"):
-        return exe
+    """The Python interpreter of this QGIS. Inside QGIS sys.executable is QGIS itself, or
+    whatever `python3` came first on PATH (an embedded Python guesses it so): the interpreter
+    in sys.exec_prefix is the one QGIS runs."""
     version = f"{sys.version_info[0]}.{sys.version_info[1]}"
     for candidate in (os.path.join(sys.exec_prefix, "bin", f"python{version}"),   # Linux
                       os.path.join(sys.exec_prefix, "bin", "python3"),            # macOS app
@@ -244,6 +243,9 @@ def python_executable():
                       os.path.join(sys.exec_prefix, "python3.exe")):
         if os.path.isfile(candidate):
             return candidate
+    exe = sys.executable
+    if os.path.basename(exe).lower().startswith("python"):
+        return exe
     return shutil.which(f"python{version}") or shutil.which("python3") or exe
 
 

@@ -41,7 +41,10 @@ class InstallerDialog(QDialog):
                           "profile, used by this plugin only:"))
         intro.setWordWrap(True)
         box.addWidget(intro)
-        self.target_label = QLabel(f"<code>{html.escape(self.installer.target)}</code>")
+        self.target_label = QLabel(
+            f"<code>{html.escape(self.installer.target)}</code><br>"
+            + tr("pip runs with {python}").format(
+                python=f"<code>{html.escape(self.installer.python)}</code>"))
         self.target_label.setWordWrap(True)
         box.addWidget(self.target_label)
         self.status_label = QLabel()
@@ -104,6 +107,7 @@ class InstallerDialog(QDialog):
 
     def _finished(self, ok, message):
         self._set_running(False)
+        self.status_label.setText(status_html(check()))
         colour = GREEN if ok else RED
         self.outcome.setText(f"<b style='color:{colour}'>{html.escape(message)}</b>")
 
