@@ -75,6 +75,9 @@ def _run_session(iface, plugin):
     dock.cp_combo.setLayer(control)
     dock.output_folder.setFilePath(os.environ["SEMREG_RUN"])
     dock.max_rotation.setValue(0.0)   # the demo scene turns by 2° at most
+    from qgis.PyQt.QtCore import Qt
+
+    iface.mainWindow().resizeDocks([dock], [500], Qt.Orientation.Horizontal)
 
     def finished(ok, message):
         print(f"desktop_screenshots: run: {ok} {message}", flush=True)
@@ -91,7 +94,8 @@ def in_qgis():
     import qgis.utils
 
     iface = qgis.utils.iface
-    iface.mainWindow().showMaximized()
+    width, height = (int(v) for v in SCREEN.split("x"))
+    iface.mainWindow().setGeometry(0, 0, width, height)   # Xvfb has no window manager
     plugin = qgis.utils.plugins["semantic_registration"]
     session = os.environ["SEMREG_SHOT"]
     _later(3000, lambda: (_installer_session if session == "installer" else _run_session)(

@@ -66,6 +66,7 @@ class InstallerDialog(QDialog):
         box.addWidget(self.log, 1)
         self.outcome = QLabel()
         self.outcome.setWordWrap(True)
+        self.outcome.setMinimumHeight(self.outcome.fontMetrics().lineSpacing() * 3)
         box.addWidget(self.outcome)
         buttons = QDialogButtonBox()
         self.install_button = QPushButton(tr("Install"))
@@ -82,7 +83,7 @@ class InstallerDialog(QDialog):
         self.installer.output.connect(self.log.appendPlainText)
         self.installer.progress.connect(self.progress.setValue)
         self.installer.finished.connect(self._finished)
-        self.resize(640, 480)
+        self.resize(680, 640)
         self.refresh()
 
     def refresh(self):

@@ -1,5 +1,6 @@
-"""The README's desktop-install commands, shared by the tests that run them."""
+"""Helpers of the packaging tests: the scripts as modules, README's desktop-install commands."""
 import hashlib
+import importlib.util
 import re
 import shutil
 import subprocess
@@ -9,6 +10,15 @@ import pytest
 
 REPO = Path(__file__).resolve().parents[2]
 SYSTEM_PYTHON = "/usr/bin/python3"
+
+
+def script(name):
+    """scripts/<name>.py as a module (the scripts are no package)."""
+    spec = importlib.util.spec_from_file_location(f"semreg_{name}", REPO / "scripts" /
+                                                  f"{name}.py")
+    module = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(module)
+    return module
 
 
 def readme_blocks():

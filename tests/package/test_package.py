@@ -4,7 +4,6 @@ Runs the real `make package` code, the real qgis_process.bin of the system QGIS 
 system Python (/usr/bin/python3, no venv, none of the plugin's packages), and the real pip
 against a local folder of wheels (offline: no index, no pip configuration).
 """
-import importlib.util
 import json
 import os
 import shutil
@@ -14,8 +13,8 @@ from pathlib import Path
 
 import pytest
 
-REPO = Path(__file__).resolve().parents[2]
-SYSTEM_PYTHON = "/usr/bin/python3"
+from .conftest import SYSTEM_PYTHON, script
+
 QGIS_PROCESS = shutil.which("qgis_process.bin") or shutil.which("qgis_process")
 NAME = "semantic_registration"
 ALGORITHMS = ["applytransform", "assessaccuracy", "estimatetransform", "exporttrainingtiles",
@@ -26,17 +25,7 @@ OFFLINE_ENV = {"PIP_CONFIG_FILE": os.devnull, "PIP_FIND_LINKS": None, "PIP_INDEX
                "PIP_EXTRA_INDEX_URL": None, "PIP_CONSTRAINT": None, "PYTHONPATH": None}
 
 pytestmark = pytest.mark.slow
-
-
-def _script(name):
-    spec = importlib.util.spec_from_file_location(f"semreg_{name}", REPO / "scripts" /
-                                                  f"{name}.py")
-    module = importlib.util.module_from_spec(spec)
-    spec.loader.exec_module(module)
-    return module
-
-
-package = _script("package")
+package = script("package")
 
 
 @pytest.fixture(scope="session")

@@ -1,21 +1,11 @@
 """Translations: the .ts sources are current with the code, and the French .qm (compiled as
 make package does) turns the dock and the algorithm names into French."""
-import importlib.util
 import subprocess
 import sys
-from pathlib import Path
 
 from qgis.PyQt.QtCore import QCoreApplication, QTranslator
 
-REPO = Path(__file__).resolve().parents[2]
-
-
-def _script(name):
-    spec = importlib.util.spec_from_file_location(f"semreg_{name}", REPO / "scripts" /
-                                                  f"{name}.py")
-    module = importlib.util.module_from_spec(spec)
-    spec.loader.exec_module(module)
-    return module
+from .conftest import REPO, script
 
 
 def test_ts_sources_are_current():
@@ -25,7 +15,7 @@ def test_ts_sources_are_current():
 
 
 def test_french_dock_and_algorithm_names(qgis_app, semreg_provider, tmp_path):
-    package = _script("package")
+    package = script("package")
     qm = tmp_path / package.compile_translations(str(tmp_path))[0]
     assert qm.name == "semantic_registration_fr.qm"
     translator = QTranslator()
