@@ -117,8 +117,11 @@ class SemregPlugin:
         """Show the control-point editor (created on first use, on the latest run's
         transform)."""
         if self.editor is None:
-            from .ui.control_points import ControlPointEditor
-
+            try:
+                from .ui.control_points import ControlPointEditor
+            except ImportError:   # the editor computes with shapely and the engine
+                self._report_missing_packages()
+                return self.show_installer()
             self.editor = ControlPointEditor(self.iface.mapCanvas(), self.iface,
                                              self.iface.mainWindow())
             self.iface.addDockWidget(Qt.DockWidgetArea.BottomDockWidgetArea, self.editor)

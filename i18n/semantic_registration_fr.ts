@@ -424,32 +424,37 @@
       <translation>L'extension a besoin de ces paquets Python dans le Python de QGIS. Ceux qui manquent sont installés avec pip dans un dossier de votre profil QGIS, réservé à cette extension :</translation>
     </message>
     <message>
-      <location filename="../ui/installer_dialog.py" line="53" />
+      <location filename="../ui/installer_dialog.py" line="46" />
+      <source>pip runs with {python}</source>
+      <translation>pip s'exécute avec {python}</translation>
+    </message>
+    <message>
+      <location filename="../ui/installer_dialog.py" line="56" />
       <source>Offline: install from this folder of wheels instead of PyPI (see the README).</source>
       <translation>Hors ligne : installer depuis ce dossier de wheels au lieu de PyPI (voir le README).</translation>
     </message>
     <message>
-      <location filename="../ui/installer_dialog.py" line="55" />
+      <location filename="../ui/installer_dialog.py" line="58" />
       <source>Wheel folder (offline)</source>
       <translation>Dossier de wheels (hors ligne)</translation>
     </message>
     <message>
-      <location filename="../ui/installer_dialog.py" line="68" />
+      <location filename="../ui/installer_dialog.py" line="72" />
       <source>Install</source>
       <translation>Installer</translation>
     </message>
     <message>
-      <location filename="../ui/installer_dialog.py" line="69" />
+      <location filename="../ui/installer_dialog.py" line="73" />
       <source>Cancel</source>
       <translation>Annuler</translation>
     </message>
     <message>
-      <location filename="../ui/installer_dialog.py" line="70" />
+      <location filename="../ui/installer_dialog.py" line="74" />
       <source>Close</source>
       <translation>Fermer</translation>
     </message>
     <message>
-      <location filename="../ui/installer_dialog.py" line="93" />
+      <location filename="../ui/installer_dialog.py" line="97" />
       <source>Installing …</source>
       <translation>Installation …</translation>
     </message>
@@ -1683,22 +1688,22 @@
     <message>
       <location filename="../processing/provider.py" line="53" />
       <source>needs the Python package {name}, which is not installed</source>
-      <translation type="unfinished" />
+      <translation>a besoin du paquet Python {name}, qui n'est pas installé</translation>
     </message>
     <message>
       <location filename="../processing/provider.py" line="55" />
       <source>cannot load a Python package ({error})</source>
-      <translation type="unfinished" />
+      <translation>ne peut pas charger un paquet Python ({error})</translation>
     </message>
     <message>
       <location filename="../processing/provider.py" line="58" />
       <source> (missing or unfit here: {names})</source>
-      <translation type="unfinished" />
+      <translation> (manquants ou inadaptés ici : {names})</translation>
     </message>
     <message>
       <location filename="../processing/provider.py" line="59" />
       <source>This algorithm {what}{also}. {hint}.</source>
-      <translation type="unfinished" />
+      <translation>Cet algorithme {what}{also}. {hint}.</translation>
     </message>
     <message>
       <location filename="../processing/provider.py" line="96" />

@@ -79,13 +79,13 @@ class PackageInstaller(QObject):
 
     def cancel(self):
         """Stop the running step; nothing is installed (the staging folder is removed)."""
-        if self.process is not None:
-            step, self._step = self._step, "cancelled"
-            self.process.kill()
-            self.process.waitForFinished(10000)
-            if step is not None:
-                self._cleanup()
-                self._done(False, "cancelled; nothing was installed")
+        process = self.process
+        if process is not None:
+            self._step = "cancelled"
+            process.kill()
+            process.waitForFinished(10000)
+            self._cleanup()
+            self._done(False, "cancelled; nothing was installed")
 
     # ---- steps ---------------------------------------------------------------------------
 
@@ -102,44 +102,49 @@ class PackageInstaller(QObject):
                 env.insert(name, value)
         process.setProcessEnvironment(env)
         process.setProcessChannelMode(QProcess.ProcessChannelMode.SeparateChannels)
-        process.readyReadStandardError.connect(self._read_stderr)
-        process.readyReadStandardOutput.connect(self._read_stdout)
-        process.finished.connect(self._step_finished)
-        process.errorOccurred.connect(self._process_error)
+        # each slot gets its process: a killed one's late signals must not reach the next
+        process.readyReadStandardError.connect(lambda: self._read_stderr(process))
+        process.readyReadStandardOutput.connect(lambda: self._read_stdout(process))
+        process.finished.connect(lambda code, status: self._step_finished(process, code,
+                                                                          status))
+        process.errorOccurred.connect(lambda error: self._process_error(process, error))
         self.process = process
         process.start(program or self.python, args)
 
-    def _read_stdout(self):
-        text = bytes(self.process.readAllStandardOutput()).decode("utf-8", "replace")
+    def _read_stdout(self, process):
+        if process is not self.process:
+            return
+        text = bytes(process.readAllStandardOutput()).decode("utf-8", "replace")
         if self._step == "pip":
             self._lines(text)
         else:
             self._buffer += text
 
-    def _read_stderr(self):
-        self._lines(bytes(self.process.readAllStandardError()).decode("utf-8", "replace"))
+    def _read_stderr(self, process):
+        if process is self.process:
+            self._lines(bytes(process.readAllStandardError()).decode("utf-8", "replace"))
 
     def _lines(self, text):
         for line in text.splitlines():
-            if not line.strip():
+            if not line.strip() or self._step in (None, "cancelled"):
                 continue
             self.output.emit(line)
             for pattern, pct in PHASES:
                 if self._step == "pip" and re.search(pattern, line):
                     self.progress.emit(pct)
 
-    def _process_error(self, error):
-        if error == QProcess.ProcessError.FailedToStart and self._step not in (None,
-                                                                               "cancelled"):
+    def _process_error(self, process, error):
+        if process is self.process and error == QProcess.ProcessError.FailedToStart \
+                and self._step not in (None, "cancelled"):
             self._step = None
             self.process = None
             self._done(False, f"could not start {self.python}: is this QGIS's Python?")
 
-    def _step_finished(self, code, status):
+    def _step_finished(self, process, code, status):
         step = self._step
-        if step in (None, "cancelled"):
+        if process is not self.process or step in (None, "cancelled"):
             return
-        self._read_stdout()
+        self._read_stdout(process)
         crashed = status != QProcess.ExitStatus.NormalExit
         self.process = None
         if crashed or code != 0:

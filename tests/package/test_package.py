@@ -183,3 +183,34 @@ def test_installer_offline_then_the_scene_registers(fresh_profile, wheelhouse, q
     assert run.returncode == 0, run.stderr[-3000:]
     assert json.loads(run.stdout)["results"]["N_KEPT"] >= 6
     assert (folder / "transform.json").exists()
+
+
+def test_cancelled_install_keeps_the_installed_folder(fresh_profile, wheelhouse, qgis_app):
+    """Cancel while pip runs (a reinstall over the folder the test above filled): nothing is
+    half-installed, the folder in use stays as it was."""
+    from qgis.PyQt.QtCore import QEventLoop, QTimer
+
+    from semantic_registration.installer.deps import packages_folder
+    from semantic_registration.installer.install import PackageInstaller
+
+    target = Path(packages_folder(str(fresh_profile.profile)))
+    if not (target / "laspy").is_dir():
+        pytest.skip("needs the installation of the test above")
+    before = sorted(p.name for p in target.iterdir())
+    installer = PackageInstaller(str(fresh_profile.profile), python=SYSTEM_PYTHON,
+                                 env=OFFLINE_ENV)
+    outcome, loop = [], QEventLoop()
+
+    def line(text):
+        if text.startswith("Processing ") and installer.is_running():
+            installer.cancel()   # pip is at work: stop it
+
+    installer.output.connect(line)
+    installer.finished.connect(lambda ok, msg: (outcome.append((ok, msg)), loop.quit()))
+    installer.start(str(wheelhouse))
+    QTimer.singleShot(300_000, loop.quit)
+    loop.exec()
+    assert outcome == [(False, "cancelled; nothing was installed")]
+    assert not installer.is_running()
+    assert not Path(installer.staging).exists()
+    assert sorted(p.name for p in target.iterdir()) == before
