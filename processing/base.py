@@ -4,10 +4,12 @@ An algorithm reads its parameters, calls one core function with a Progress bound
 feedback, and returns its outputs. Engine errors become QgsProcessingException, so
 qgis_process exits non-zero with the engine's message.
 """
+import os
 import re
 
 from qgis.core import (QgsProcessingAlgorithm, QgsProcessingException,
-                       QgsProcessingParameterDefinition, QgsProcessingParameterEnum)
+                       QgsProcessingParameterDefinition, QgsProcessingParameterEnum,
+                       QgsProcessingParameterFolderDestination)
 from qgis.PyQt.QtCore import QCoreApplication
 
 from ..core.errors import SemregError
@@ -16,6 +18,27 @@ from ..installer.deps import problem_text, problems
 from .labels import option_label
 
 HELP_URL = "https://github.com/semantic-registration/semantic_registration#readme"
+
+
+def first_missing(folder):
+    """The outermost folder of `folder`'s path that does not exist yet ('' if it exists)."""
+    folder = os.path.abspath(folder) if folder else ""
+    missing = ""
+    while folder and not os.path.exists(folder):
+        missing, folder = folder, os.path.dirname(folder)
+        if folder == missing:   # the root
+            break
+    return missing
+
+
+def remove_empty_tree(folder):
+    """Remove `folder` if it and its subfolders hold no file (what a failed run leaves)."""
+    if not folder or not os.path.isdir(folder):
+        return
+    for root, _, names in os.walk(folder, topdown=False):
+        if names or os.listdir(root):
+            return
+        os.rmdir(root)
 
 
 def plain_help(text):
@@ -69,10 +92,17 @@ class SemregAlgorithm(QgsProcessingAlgorithm):
         unfit = problems()
         if unfit:   # a package outside its tested range: refuse rather than run untested
             raise QgsProcessingException(problem_text(unfit))
+        # output folders this run creates: a failed run must not leave them behind empty
+        new_folders = [first_missing(self.parameterAsString(parameters, d.name(), context))
+                       for d in self.destinationParameterDefinitions()
+                       if isinstance(d, QgsProcessingParameterFolderDestination)]
         try:
             return self.run_stage(parameters, context, feedback)
         except SemregError as exc:
             raise QgsProcessingException(str(exc)) from exc
+        finally:
+            for folder in new_folders:
+                remove_empty_tree(folder)
 
     def run_stage(self, parameters, context, feedback):
         raise NotImplementedError

@@ -18,6 +18,7 @@ from qgis.PyQt.QtWidgets import (QAbstractSpinBox, QCheckBox, QComboBox, QFormLa
                                  QPushButton, QScrollArea, QVBoxLayout, QWidget)
 
 from ..installer.deps import problem_text, problems
+from ..processing.base import first_missing, remove_empty_tree
 from . import stages
 from .layers import add_to_group, layer_path, remove_layers_of, run_group
 from .runner import StepRunner
@@ -62,7 +63,7 @@ class RegistrationDock(QgsDockWidget):
         self.runner = StepRunner(self)
         self.last_results = {}
         self._running_folder = ""
-        self._created_folder = False
+        self._created_folder = ""    # the outermost folder a run creates ('' if none)
         self._run_started = 0.0
         self._current_step = None
         self._stage_buttons = {}
@@ -317,7 +318,7 @@ class RegistrationDock(QgsDockWidget):
         remove_layers_of(stages.written_files(steps))
         self.last_results = {}
         self._running_folder = params["output_folder"]
-        self._created_folder = not os.path.isdir(self._running_folder)
+        self._created_folder = first_missing(self._running_folder)
         self._run_started = time.time() - 1.0   # file times are whole seconds on some systems
         self.progress.setValue(0)
         self._set_running(True)
@@ -392,12 +393,7 @@ class RegistrationDock(QgsDockWidget):
 
     def _remove_empty_folder(self):
         """A failed run leaves no empty output folder that it created."""
-        folder = self._running_folder
-        if self._created_folder and os.path.isdir(folder):
-            for root, dirs, names in os.walk(folder, topdown=False):
-                if names:
-                    return
-                os.rmdir(root)
+        remove_empty_tree(self._created_folder)
 
     def _set_running(self, running):
         self.cancel_button.setEnabled(running)
