@@ -4,14 +4,47 @@ An algorithm reads its parameters, calls one core function with a Progress bound
 feedback, and returns its outputs. Engine errors become QgsProcessingException, so
 qgis_process exits non-zero with the engine's message.
 """
+import os
+import re
+
 from qgis.core import (QgsProcessingAlgorithm, QgsProcessingException,
-                       QgsProcessingParameterDefinition)
+                       QgsProcessingParameterDefinition, QgsProcessingParameterEnum,
+                       QgsProcessingParameterFolderDestination)
 from qgis.PyQt.QtCore import QCoreApplication
 
 from ..core.errors import SemregError
 from ..core.progress import Progress
+from ..installer.deps import problem_text, problems
+from .labels import option_label
 
 HELP_URL = "https://github.com/semantic-registration/semantic_registration#readme"
+
+
+def first_missing(folder):
+    """The outermost folder of `folder`'s path that does not exist yet ('' if it exists)."""
+    folder = os.path.abspath(folder) if folder else ""
+    missing = ""
+    while folder and not os.path.exists(folder):
+        missing, folder = folder, os.path.dirname(folder)
+        if folder == missing:   # the root
+            break
+    return missing
+
+
+def remove_empty_tree(folder):
+    """Remove `folder` if it and its subfolders hold no file (what a failed run leaves)."""
+    if not folder or not os.path.isdir(folder):
+        return
+    for root, _, names in os.walk(folder, topdown=False):
+        if names or os.listdir(root):
+            return
+        os.rmdir(root)
+
+
+def plain_help(text):
+    """Help text safe from QGIS's HTML rendering: `<folder>` would vanish as an unknown tag,
+    so placeholders in angle brackets get guillemets."""
+    return re.sub(r"<([\w .:/-]+)>", "‹\\1›", text)
 
 
 class SemregAlgorithm(QgsProcessingAlgorithm):
@@ -27,13 +60,14 @@ class SemregAlgorithm(QgsProcessingAlgorithm):
         return self.tr(self.DISPLAY)
 
     def group(self):
-        return self.tr(self.GROUP)
+        # one context for the groups every algorithm shares
+        return QCoreApplication.translate("SemregAlgorithm", self.GROUP)
 
     def groupId(self):  # noqa: N802 (QGIS API name)
         return self.GROUP.lower().replace(" ", "_")
 
     def shortHelpString(self):  # noqa: N802 (QGIS API name)
-        return self.tr(self.HELP)
+        return plain_help(self.tr(self.HELP))
 
     def helpUrl(self):  # noqa: N802 (QGIS API name)
         return HELP_URL
@@ -46,16 +80,29 @@ class SemregAlgorithm(QgsProcessingAlgorithm):
 
     def addHelpedParameter(self, param, help_text, advanced=False):  # noqa: N802
         """Add a parameter with its help text (shown in the dialog and in qgis_process help)."""
-        param.setHelp(self.tr(help_text))
+        param.setHelp(plain_help(self.tr(help_text)))
+        if isinstance(param, QgsProcessingParameterEnum):
+            # readable options; the algorithm still reads the index, so nothing else changes
+            param.setOptions([option_label(param.name(), o) for o in param.options()])
         if advanced:
             param.setFlags(param.flags() | QgsProcessingParameterDefinition.Flag.FlagAdvanced)
         self.addParameter(param)
 
     def processAlgorithm(self, parameters, context, feedback):  # noqa: N802
+        unfit = problems()
+        if unfit:   # a package outside its tested range: refuse rather than run untested
+            raise QgsProcessingException(problem_text(unfit))
+        # output folders this run creates: a failed run must not leave them behind empty
+        new_folders = [first_missing(self.parameterAsString(parameters, d.name(), context))
+                       for d in self.destinationParameterDefinitions()
+                       if isinstance(d, QgsProcessingParameterFolderDestination)]
         try:
             return self.run_stage(parameters, context, feedback)
         except SemregError as exc:
             raise QgsProcessingException(str(exc)) from exc
+        finally:
+            for folder in new_folders:
+                remove_empty_tree(folder)
 
     def run_stage(self, parameters, context, feedback):
         raise NotImplementedError
@@ -64,3 +111,30 @@ class SemregAlgorithm(QgsProcessingAlgorithm):
 def progress_for(feedback):
     """A core Progress that reports to, and is cancelled by, a Processing feedback."""
     return Progress(feedback.setProgress, feedback.isCanceled)
+
+
+class MissingPackageAlgorithm(SemregAlgorithm):
+    """Stands in for an algorithm whose module could not be imported (a package is missing or
+    broken): listed under its own id and name, it refuses to run, naming the package and the
+    installer, so a script or model calling it learns why."""
+
+    def __init__(self, name, display, group, reason):
+        super().__init__()
+        self.NAME, self.DISPLAY, self.GROUP = name, display, group
+        self.reason = reason
+        self.HELP = reason
+
+    def createInstance(self):  # noqa: N802 (QGIS API name)
+        return MissingPackageAlgorithm(self.NAME, self.DISPLAY, self.GROUP, self.reason)
+
+    def initAlgorithm(self, config=None):  # noqa: N802 (QGIS API name)
+        pass
+
+    def canExecute(self):  # noqa: N802 (QGIS API name)
+        return False, self.reason
+
+    def checkParameterValues(self, parameters, context):  # noqa: N802 (QGIS API name)
+        return False, self.reason
+
+    def processAlgorithm(self, parameters, context, feedback):  # noqa: N802
+        raise QgsProcessingException(self.reason)
