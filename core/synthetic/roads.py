@@ -14,7 +14,7 @@ from shapely.ops import unary_union
 
 from ..standards import CLASS_OF, COMMON
 from . import shapes
-from .style import MarkingStyle
+from .style import MarkingStyle, Style
 
 ARROWS = {
     "straight_arrow": shapes.straight_arrow,
@@ -64,7 +64,7 @@ def arm_plan(lay, st):
         bike = crossing + 3.4
         zone = bike + 2.6
         return ArmPlan(crossing, bike, zone, zone + 3.4, 6.0, h + 7.4, h + 11.0, h + 26.0)
-    x = h + 1.0
+    x = h + 0.6
     crossing_x, x = x, x + st.crossing_len + 0.4
     bike_x = None
     if st.bike_crossing:
@@ -75,7 +75,7 @@ def arm_plan(lay, st):
         zone_x, x = x, x + 3.4
     stop_x = x
     text_x = stop_x + 3.0 + st.arrow.length + 3.0 + st.text_h / 2
-    return ArmPlan(crossing_x, bike_x, zone_x, stop_x, 3.0, edge, stop_x + st.stop_w + 0.2,
+    return ArmPlan(crossing_x, bike_x, zone_x, stop_x, 1.5, edge, stop_x + st.stop_w + 0.2,
                    text_x)
 
 
@@ -267,11 +267,17 @@ def _text(st):
 
 # --- the layouts ------------------------------------------------------------------------------
 
-def _junctions(lay, every):
+def _junctions(d, every):
+    """Side roads' x: evenly spaced (the demo); other styles move the junction off the scene's
+    middle (and the main road off its axis), so some arms run long enough for their arrows."""
+    lay = d.lay
     x0 = lay.origin[0]
     n_int = max(1, int(round(lay.width / every)))
     spacing = lay.width / n_int
-    return [x0 + spacing * (i + 0.5) for i in range(n_int)]
+    if d.style == Style():
+        return [x0 + spacing * (i + 0.5) for i in range(n_int)]
+    lay.road_y += lay.height * float(d.extra.uniform(-0.15, 0.15))
+    return [x0 + spacing * (i + 0.5 + float(d.extra.uniform(-0.2, 0.2))) for i in range(n_int)]
 
 
 def _setup(d, lanes=None, lane_w=None):
@@ -284,7 +290,7 @@ def _setup(d, lanes=None, lane_w=None):
 def four_way(d, every):
     lay = d.lay
     _setup(d)
-    lay.intersections = _junctions(lay, every)
+    lay.intersections = _junctions(d, every)
     lay.carriageway = carriageway(lay)
     road_lines(d)
     for cx in lay.intersections:
@@ -295,7 +301,7 @@ def four_way(d, every):
 def t_junction(d, every):
     lay = d.lay
     _setup(d)
-    lay.intersections = _junctions(lay, every)
+    lay.intersections = _junctions(d, every)
     side = 1 if d.extra.random() < 0.5 else -1
     _, y0, _, y1 = lay.bounds
     lay.arm_spans = [(lay.road_y, y1) if side > 0 else (y0, lay.road_y)] * len(lay.intersections)

@@ -14,7 +14,8 @@ from .. import standards
 from ..errors import InputError
 from .shapes import ArrowSpec
 
-LAYOUTS = ("four_way", "t_junction", "straight", "parking_lot", "highway", "narrow")
+LAYOUTS = ("four_way", "t_junction", "straight", "curve", "roundabout", "parking_lot",
+           "highway", "narrow")
 SPEEDS = ("20", "30", "40", "50", "60", "70", "80", "90", "100", "110")
 
 
@@ -130,7 +131,9 @@ def _markings(rng, family, kind):
     std, choice = standards.FAMILIES[family], standards.FAMILY_CHOICES[family]
     common = standards.COMMON
     draw = {name: r.draw(rng) for name, r in std.items()}
-    lanes = {"highway": 3, "narrow": 1, "parking_lot": 1}.get(kind, int(rng.integers(1, 4)))
+    # six-lane roads are rarer than two- and four-lane ones (and fill a 40 m scene)
+    lanes = {"highway": 3, "narrow": 1, "parking_lot": 1}.get(
+        kind, int(rng.choice([1, 2, 3], p=[0.35, 0.5, 0.15])))
     lane_w = draw["lane_width"] if kind != "narrow" else float(rng.uniform(2.75, 3.1))
     dash, gap = draw["dash_length"], draw["dash_gap"]
     if kind == "highway":
@@ -152,7 +155,7 @@ def _markings(rng, family, kind):
         stop_w=draw["stop_width"], crossing=_pick(rng, choice["crossing"]),
         stripe_w=draw["crossing_stripe_width"], stripe_gap=draw["crossing_stripe_gap"],
         crossing_len=draw["crossing_length"], bike_crossing=bool(rng.random() < 0.5),
-        bike_square=draw["bike_square"], waiting_zone=choice["waiting_zone"] and rng.random() < 0.7,
+        bike_square=draw["bike_square"], waiting_zone=choice["waiting_zone"] and rng.random() < 0.5,
         arrow=arrow, speed=_pick(rng, SPEEDS), text_h=draw["text_height"],
         text_stroke=draw["text_stroke"], give_way=_pick(rng, ("teeth", "broken")),
         wear_max=float(rng.uniform(0.2, 0.8)),
