@@ -68,6 +68,8 @@ class Draw:
             contrast = float(self.extra.uniform(self.st.contrast_min, 1.0))
         if self.st.missing > 0 and self.extra.random() < self.st.missing:
             missing = surface.missing_piece(geom, self.extra)
+            if missing is not None and missing.intersection(geom).area < 0.005:
+                missing = None   # the band fell between a crossing's bars
         return contrast, missing
 
 

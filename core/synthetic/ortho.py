@@ -165,6 +165,7 @@ class _Plan:
     look: OrthoStyle      # blur, exposure, white balance, JPEG
     ground_rgb: np.ndarray
     people: list          # (polygon, rgb) pedestrians seen from above
+    free_rings: object    # _free_rings of a free layout, else None
 
 
 CONCRETE_RGB = (168, 165, 158)
@@ -185,7 +186,8 @@ def _plan(layout, grid, seed):
     feet = [c.footprint() for c, _ in cars]
     crack_w = max(0.011, 0.55 * grid.dx)   # thinner than a pixel would vanish between centres
     return _Plan(
-        layout=layout, grid=grid, seed=seed, pad=_pad(grid.dx, look.blur_px),
+        layout=layout, grid=grid, seed=seed,
+        pad=max(_pad(grid.dx, look.blur_px), JPEG_BLOCK if look.jpeg_quality else 0),
         grain=_Grain(seed, 0.6, specks=2.0), noise=_Grain(seed + 1, 0.6),
         leaves=_Grain(seed + 2, max(0.6, 0.04 / grid.dx)),
         lots=lots, crowns=crowns, cars=cars, car_feet=feet,
@@ -203,7 +205,8 @@ def _plan(layout, grid, seed):
         pole_parts=[part for p in layout.poles for part in _pole_parts(layout, p)],
         exposure=_exposure(layout, grid, rng), sun=sun, look=look, ground_rgb=ground_rgb,
         people=[(Point(p.x, p.y).buffer(p.radius, 12), PEOPLE_RGB[i % len(PEOPLE_RGB)])
-                for i, p in enumerate(layout.ortho_people)])
+                for i, p in enumerate(layout.ortho_people)],
+        free_rings=_free_rings(layout))
 
 
 def _pad(cell, optics_px=OPTICS_SIGMA_PX):
@@ -528,17 +531,34 @@ def _render_window(plan, col0, row0, cols, rows):
     _apply_exposure(plan.exposure, win, img)
     out = _sensor(plan, win, img)
     p = plan.pad
-    out = out[p:p + rows, p:p + cols]
     if plan.look.jpeg_quality:
-        out = _jpeg(out, plan.look.jpeg_quality)
-    return np.ascontiguousarray(out.transpose(2, 0, 1))
+        return np.ascontiguousarray(_jpeg_tile(plan, out, col0, row0, cols, rows)
+                                    .transpose(2, 0, 1))
+    return np.ascontiguousarray(out[p:p + rows, p:p + cols].transpose(2, 0, 1))
+
+
+JPEG_BLOCK = 8
+
+
+def _jpeg_tile(plan, out, col0, row0, cols, rows):
+    """The tile after a JPEG round trip of the 8-pixel blocks of the global grid it touches.
+
+    The padded window holds those blocks whole (pad ≥ 8), so every tiling codes the same blocks.
+    """
+    p, b, grid = plan.pad, JPEG_BLOCK, plan.grid
+    a0, r0 = col0 - col0 % b, row0 - row0 % b
+    a1 = min(-(-(col0 + cols) // b) * b, grid.width)
+    r1 = min(-(-(row0 + rows) // b) * b, grid.height)
+    region = out[r0 - row0 + p:r1 - row0 + p, a0 - col0 + p:a1 - col0 + p]
+    coded = _jpeg(region, plan.look.jpeg_quality)
+    return coded[row0 - r0:row0 - r0 + rows, col0 - a0:col0 - a0 + cols]
 
 
 def _jpeg(rgb, quality):
     """A JPEG round trip, as a drone's camera stores its images.
 
-    No chroma subsampling: every 8 × 8 block is then coded on its own, and tiles (whose origins
-    are multiples of 8 pixels) join without seams.
+    No chroma subsampling: every 8 × 8 block is then coded on its own, so blocks cut on the
+    global grid come out the same whichever tile codes them.
     """
     ok, buf = cv2.imencode(".jpg", np.ascontiguousarray(rgb[..., ::-1]),
                            [cv2.IMWRITE_JPEG_QUALITY, int(quality),
@@ -550,7 +570,7 @@ def _ground(plan, win, f):
     """Asphalt, kerb, sidewalk tiles and tree pits, textured, as (H, W, 3) float32."""
     lay = plan.layout
     if lay.free_road is not None:
-        road, kerb, grime = _free_masks(lay, win)
+        road, kerb, grime = _free_masks(plan.free_rings, win)
         wear = np.ones(road.shape, np.float32)
     else:
         d_main, d_side = _kerb_distances(lay, win)
@@ -603,11 +623,20 @@ def _kerb_distances(lay, win):
     return d_main, d_side
 
 
-def _free_masks(lay, win):
+def _free_rings(layout):
+    """A free layout's paved polygon, its kerb's outer edge and the kerb foot's inner edge."""
+    road = layout.free_road
+    if road is None:
+        return None
+    return road, road.buffer(KERB_W), road.buffer(-0.03)
+
+
+def _free_masks(rings, win):
     """Road, kerb and kerb-foot masks of a free layout's paved polygon."""
-    road = burn(win.grid, [(lay.free_road, 1)]) > 0
-    kerb = (burn(win.grid, [(lay.free_road.buffer(KERB_W), 1)]) > 0) & ~road
-    inner = burn(win.grid, [(lay.free_road.buffer(-0.03), 1)]) > 0
+    road_g, kerb_g, inner_g = rings
+    road = burn(win.grid, [(road_g, 1)]) > 0
+    kerb = (burn(win.grid, [(kerb_g, 1)]) > 0) & ~road
+    inner = burn(win.grid, [(inner_g, 1)]) > 0
     return road, kerb, road & ~inner
 
 

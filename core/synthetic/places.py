@@ -22,6 +22,12 @@ def _band(line, width):
     return line.buffer(width / 2, cap_style="flat")
 
 
+def _in_scene(lay, road):
+    """The paved polygon within reach of the scene (the drive starts 5 m outside it); rasters
+    burn a geometry over its whole bounding box, so arms must not run on far."""
+    return road.intersection(box(*lay.bounds).buffer(6.0, join_style="mitre"))
+
+
 def _along(line, offset):
     """A line parallel to `line`, `offset` metres to its left (negative: right)."""
     return line if offset == 0 else line.offset_curve(offset)
@@ -126,7 +132,7 @@ def curve(d, every):
     t = (xs - (x0 + x1) / 2) / (chord / 2)
     ys = lay.road_y + bend * sag * (0.5 - t * t)
     centre = LineString(np.column_stack([xs, ys]))
-    lay.free_road = _band(centre, 2 * h)
+    lay.free_road = _in_scene(lay, _band(centre, 2 * h))
     lay.carriageway = lay.free_road
     _lines_along(d, centre)
     for k in range(lay.lanes):
@@ -167,7 +173,7 @@ def roundabout(d, every):
                           k * math.pi / 2) for k in range(4)]
     disc = Point(xc, yc).buffer(outer, 128)
     hole = Point(xc, yc).buffer(island, 128)
-    lay.free_road = unary_union([disc] + arms).difference(hole)
+    lay.free_road = _in_scene(lay, unary_union([disc] + arms).difference(hole))
     lay.carriageway = lay.free_road
     ring = lambda r: Point(xc, yc).buffer(r, 128).exterior  # noqa: E731
     d.add("edge_line", _band(ring(island + 0.3), st.edge_w))

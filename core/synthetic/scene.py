@@ -64,8 +64,11 @@ class SceneParams:
 
     @classmethod
     def test(cls, seed=0, **kw):
-        """A unit-test scene: seconds to make, a few hundred thousand points."""
-        return cls(**{"seed": seed, "length": 40.0, "cell": 0.04, "density": 300.0, **kw})
+        """A unit-test scene: seconds to make, a few hundred thousand points (randomized ones
+        40 × 40 m)."""
+        small = {"width": 40.0} if kw.get("randomize") else {}
+        return cls(**{"seed": seed, "length": 40.0, "cell": 0.04, "density": 300.0, **small,
+                      **kw})
 
     def style(self):
         """The Style this scene is drawn with."""

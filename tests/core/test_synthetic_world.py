@@ -190,3 +190,70 @@ def test_sensor_styles_reach_the_files(tmp_path):
     scene = json.loads(Path(paths["scene"]).read_text())
     assert scene["pointcloud"]["passes"] == 2
     assert asdict(style) != asdict(draw_style(seed))
+
+
+def test_a_styled_ortho_joins_its_tiles_without_seams(tmp_path):
+    """JPEG, blur, exposure and another sun still give one image whatever the tiling."""
+    from dataclasses import replace
+
+    from semantic_registration.core.synthetic.ortho import render_ortho
+
+    style = draw_style(2, "four_way")
+    style = replace(style, ortho=replace(style.ortho, jpeg_quality=60, blur_px=1.2, gain=1.1,
+                                         sun_azimuth=300.0, sun_elevation=30.0))
+    lay = make_layout(2, 30.0, style=style, depth=30.0)
+    one = render_ortho(lay, tmp_path / "one.tif", cell=0.05, seed=2, tile=4096)
+    many = render_ortho(lay, tmp_path / "many.tif", cell=0.05, seed=2, tile=300)
+    assert one == many
+    a = gdal.Open(str(tmp_path / "one.tif")).ReadAsArray()
+    b = gdal.Open(str(tmp_path / "many.tif")).ReadAsArray()
+    assert np.array_equal(a, b)
+    plain = render_ortho(lay, tmp_path / "plain.tif", cell=0.05, seed=2)
+    assert plain == one
+    styled = gdal.Open(str(tmp_path / "plain.tif")).ReadAsArray()
+    assert np.array_equal(styled, a)      # the style lives in the layout, not the call
+
+
+def test_a_worn_marking_keeps_its_whole_truth_but_loses_paint():
+    from dataclasses import replace
+
+    from semantic_registration.core.raster_io import Grid
+    from semantic_registration.core.synthetic.paint import paint_rasters
+
+    style = draw_style(6, "straight")
+    style = replace(style, markings=replace(style.markings, missing=1.0, contrast_min=0.3))
+    lay = make_layout(6, 40.0, style=style, depth=40.0)
+    worn = [m for m in lay.markings if m.missing is not None]
+    assert len(worn) > 0.8 * len(lay.markings)
+    assert all(m.painted.area < m.geometry.area for m in worn)
+    m = max(worn, key=lambda m: m.geometry.area - m.painted.area)
+    gone = m.geometry.difference(m.painted)
+    grid = Grid.covering(m.geometry.bounds, 0.02)
+    cover, colour = paint_rasters(lay, grid)
+    from semantic_registration.core.geom_raster import burn
+    hole = burn(grid, [(gone.buffer(-0.03), 1)]).astype(bool)
+    kept = burn(grid, [(m.painted.buffer(-0.03), 1)]).astype(bool)
+    assert hole.any() and kept.any()
+    assert not colour[hole].any()             # no paint where the piece is gone
+    assert cover[kept].max() <= 1.0 and cover[kept].mean() > 0.05
+    assert all(0.3 <= x.contrast <= 1.0 for x in lay.markings)
+
+
+def test_unclassed_paint_is_in_both_sensors_and_out_of_the_truth(tmp_path):
+    params = _small(2, "parking_lot")
+    paths = generate_scene(str(tmp_path), params)
+    stalls = [g for g, a in _names(paths["other_paint"]) if a["kind"] == "parking_stall"]
+    assert stalls and all(a["class_id"] == 0 for _, a in _names(paths["other_paint"]))
+    truth = _names(paths["markings"])
+    assert not any(g.intersects(stalls[0].buffer(-0.01)) and a["kind"] == "parking_stall"
+                   for g, a in truth)
+    # the LiDAR sees the stall lines: brighter ground points on them than beside them
+    las = laspy.read(paths["pointcloud"])
+    truth_t, _, _ = read_transform_json(paths["truth"])
+    x, y = truth_t.apply(np.asarray(las.x), np.asarray(las.y))
+    ground = np.asarray(las.truth_class) == 2
+    import shapely
+    on = shapely.contains_xy(stalls[0], x, y) & ground
+    near = shapely.contains_xy(stalls[0].buffer(0.4).difference(stalls[0].buffer(0.1)), x, y)
+    near &= ground
+    assert on.sum() > 20 and np.median(las.intensity[on]) > 1.5 * np.median(las.intensity[near])
