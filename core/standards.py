@@ -90,6 +90,7 @@ FAMILIES = {
 COMMON = {
     # small arrows on parking aisles and bicycle lanes: widens the families' arrow_length
     "arrow_length": R(1.5, 3.0),
+    "narrow_lane_width": R(2.75, 3.1),      # residential streets, one lane each way
     "highway_dash_length": R(4.0, 6.0),
     "highway_dash_gap": R(9.0, 12.0),
     "turn_angle_deg": R(30.0, 90.0),        # a turn branch off the shaft

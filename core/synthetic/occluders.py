@@ -39,11 +39,12 @@ def furniture(d):
                 target.append(car)
     for side in (-1, 1):
         wall_y = ry + side * (h + SIDEWALK_W + 0.6)
-        for a, b in free_stretches(lay, h + SIDEWALK_W + 0.6):
+        cuts = _side_roads(lay, side)
+        for a, b in free_stretches(lay, h + SIDEWALK_W + 0.6, cuts):
             lay.walls.append(Box((a + b) / 2, wall_y + side * 2.0, b - a, 4.0,
                                  rng.uniform(*oc.building_h), 0.0, "wall", (160, 150, 140)))
         near_int = lambda x: any(abs(x - cx) < h + SIDEWALK_W + 1  # noqa: E731
-                                 for cx in lay.intersections)
+                                 for cx in cuts)
         tx = x0 + rng.uniform(2, 6)
         while tx < x1:
             if not near_int(tx):
@@ -56,6 +57,14 @@ def furniture(d):
             if not near_int(px) and all(abs(px - t.x) > 1.5 for t in lay.trees):
                 lay.poles.append(Pole(px, ry + side * (h + 0.5), 0.12, 8.0))
             px += 25.0
+
+
+def _side_roads(lay, side):
+    """x of the side roads that leave the main road on `side` (+1 north, −1 south)."""
+    if not lay.arm_spans:
+        return lay.intersections
+    return [cx for cx, (lo, hi) in zip(lay.intersections, lay.arm_spans)
+            if (hi > lay.road_y + lay.half_road if side > 0 else lo < lay.road_y - lay.half_road)]
 
 
 def _overlaps(car, others):

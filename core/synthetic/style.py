@@ -6,7 +6,7 @@ with it the generator draws exactly the scenes it always drew. `draw_style(seed)
 field from the ranges real roads and sensors span (core/standards.py for the markings), from a
 random stream of its own, so the same seed gives the same style.
 """
-from dataclasses import dataclass, field, replace
+from dataclasses import dataclass, replace
 
 import numpy as np
 
@@ -100,7 +100,6 @@ class Style:
     occluders: OccluderStyle = OccluderStyle()
     ortho: OrthoStyle = OrthoStyle()
     lidar: LidarStyle = LidarStyle()
-    extras: dict = field(default_factory=dict, compare=False)
 
 
 def check_layout(name):
@@ -134,7 +133,7 @@ def _markings(rng, family, kind):
     # six-lane roads are rarer than two- and four-lane ones (and fill a 40 m scene)
     lanes = {"highway": 3, "narrow": 1, "parking_lot": 1}.get(
         kind, int(rng.choice([1, 2, 3], p=[0.35, 0.5, 0.15])))
-    lane_w = draw["lane_width"] if kind != "narrow" else float(rng.uniform(2.75, 3.1))
+    lane_w = draw["lane_width"] if kind != "narrow" else common["narrow_lane_width"].draw(rng)
     dash, gap = draw["dash_length"], draw["dash_gap"]
     if kind == "highway":
         dash, gap = common["highway_dash_length"].draw(rng), common["highway_dash_gap"].draw(rng)
@@ -146,12 +145,13 @@ def _markings(rng, family, kind):
                       head=_pick(rng, choice["arrow_head"]),
                       turn_deg=common["turn_angle_deg"].draw(rng))
     centre_colour = _pick(rng, choice["centre_colour"])
+    kerb = _pick(rng, ("", "yellow", "red") if family == "east_asian" else ("", "yellow"))
     return MarkingStyle(
         family=family, lanes=lanes, lane_w=lane_w, line_w=draw["line_width"],
         edge_w=min(0.3, draw["line_width"] * rng.uniform(1.0, 1.6)), dash=dash, gap=gap,
         centre=_pick(rng, standards.CHOICES["centre_line"]), centre_colour=centre_colour,
         centre_w=draw["line_width"], centre_gap=draw["double_line_gap"],
-        kerb_line=_pick(rng, ("", "yellow", "red") if family == "east_asian" else ("", "yellow")),
+        kerb_line="" if kind == "highway" else kerb,   # no parking rules on a motorway
         stop_w=draw["stop_width"], crossing=_pick(rng, choice["crossing"]),
         stripe_w=draw["crossing_stripe_width"], stripe_gap=draw["crossing_stripe_gap"],
         crossing_len=draw["crossing_length"], bike_crossing=bool(rng.random() < 0.5),

@@ -257,3 +257,14 @@ def test_unclassed_paint_is_in_both_sensors_and_out_of_the_truth(tmp_path):
     near = shapely.contains_xy(stalls[0].buffer(0.4).difference(stalls[0].buffer(0.1)), x, y)
     near &= ground
     assert on.sum() > 20 and np.median(las.intensity[on]) > 1.5 * np.median(las.intensity[near])
+
+
+@pytest.mark.parametrize("name", LAYOUTS)
+def test_every_layout_draws_with_the_demo_standard_too(name):
+    """randomize off, a layout named: the demo's markings on that road."""
+    style = SceneParams(layout=name).style()
+    assert style.layout == name and style.markings == Style().markings
+    lay = make_layout(1, 40.0, style=style, depth=40.0)
+    assert lay.markings and lay.trajectory.length > 40.0
+    assert all(m.geometry.is_valid and m.geometry.area > 0 for m in lay.paint)
+    assert lay.on_carriageway(*lay.trajectory.interpolate(0.5, normalized=True).coords[0])
