@@ -14,9 +14,13 @@ leaf. The nearest hit wins, so objects leave scan shadows behind them. One retur
 range noise 1 cm, maximum range 50 m; points outside the scene's rectangle are dropped.
 
 Intensity (uint16) = reflectance × incidence cosine × range falloff × log-normal noise. Asphalt
-0.12, repair patches a little darker or lighter, paint 0.45–0.75 by colour times the paint left
-(`paint.coverage`; for the same seed, the wear the ortho shows), sidewalk concrete, cars by their
-colour, walls, trunks, leaves and poles their own values.
+0.12 (a concrete road 0.28), repair patches a little darker or lighter, paint 0.45–0.75 by colour
+times the paint left (`paint.coverage`; for the same seed, the wear the ortho shows), sidewalk
+concrete, cars by their colour, walls, trunks, leaves, poles and pedestrians their own values.
+The layout's style (style.LidarStyle) sets the sensor's character: fall-off range, the power
+of the incidence cosine, scan-line striping, the heads' (or passes') gains and the intensity
+scale (8, 12 or 16 bit); the demo's style is the numbers above at 16 bit. A second pass
+(layout.passes) drives back along the other side and shares the density with the first.
 
 Coordinates: points are made in true (ortho) coordinates; then x, y go through `misalignment`
 (true → point cloud, what the POS error did) plus an optional drift growing along the drive;
@@ -24,8 +28,9 @@ z is kept.
 
 Fields: `classification` stays 0 (never classified). The extra-bytes dimension `truth_class`
 (uint8) holds the truth in ASPRS-like codes: 2 ground (road, sidewalk, kerb faces), 5 tree
-(trunk and crown), 6 wall, 20 car, 21 pole. `scanner_channel` is the head, `scan_angle` the
-head's rotation angle from nadir, `gps_time` seconds since the drive began.
+(trunk and crown), 6 wall, 20 car or truck, 21 pole, 22 pedestrian. `scanner_channel` is the
+head, `scan_angle` the head's rotation angle from nadir, `gps_time` seconds since the drive
+began.
 """
 import math
 import os
@@ -57,7 +62,7 @@ WALL_PIECE = 8.0                 # long walls are cut into pieces so ray culling
 TRUTH = {"ground": 2, "tree": 5, "wall": 6, "car": 20, "pole": 21}
 PERSON = 22                      # pedestrians (only in styles that place them)
 REFLECTANCE = {"asphalt": 0.12, "concrete": 0.3, "kerb": 0.35, "wall": 0.45, "trunk": 0.25,
-               "leaves": 0.4, "pole": 0.3, "person": 0.3}
+               "leaves": 0.4, "pole": 0.3, "person": 0.3, "concrete_road": 0.28}
 PAINT = {COLORS["white"]: 0.75, COLORS["yellow"]: 0.6, COLORS["red"]: 0.45}
 ROAD, SIDEWALK, KERB, OBJECT = 0, 1, 2, 3          # what a ray hit, for its reflectance
 
@@ -518,13 +523,15 @@ class _World:
         style = getattr(layout, "style", None)
         self.look = style.lidar if style is not None else LidarStyle()
         self.pass_gain = None           # set per pass when the drive has several
+        concrete = style is not None and style.surface.material == "concrete"
+        self.road = REFLECTANCE["concrete_road" if concrete else "asphalt"]
         patches = [(g, tone) for g, tone in layout.patches if not g.is_empty]
         self.patches = _Polygons([g for g, _ in patches])
         self.tone = np.array([tone for _, tone in patches], float)
 
     def road_reflectance(self, x, y):
         cells = _Cells(x, y)
-        refl = np.full(len(x), REFLECTANCE["asphalt"])
+        refl = np.full(len(x), self.road)
         k = self.patches.which(cells)
         on = k >= 0
         refl[on] *= 1.0 + 2.0 * self.tone[k[on]]

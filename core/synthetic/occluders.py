@@ -2,7 +2,6 @@
 trees and poles. Cars and pedestrians differ between the flight and the drive, as they do."""
 import math
 
-import numpy as np
 from shapely.geometry import Point
 
 from .model import SIDEWALK_W, Box, Pole, Tree

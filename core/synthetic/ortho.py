@@ -4,7 +4,9 @@ Draw order, bottom to top: ground (asphalt with lane wear, repairs and cracks; k
 tiles; tree pits), paint, contact shadows under cars, cars, cast shadows of one sun (buildings,
 trees, cars, poles), roofs with their clutter and the strip of façade their lean uncovers, tree
 crowns, pole tops; then exposure (a smooth drift over the scene and per-image gains that step at
-mosaic seams), sensor noise and a slight optical blur.
+mosaic seams), sensor noise and a slight optical blur. The layout's style (style.OrthoStyle)
+moves the sun, sets the blur, exposure and white balance, and may pass the image through JPEG;
+a concrete road is lighter than asphalt.
 
 Tiles join without seams whatever the tile size: each tile is drawn on a window padded by the
 widest blur, blurs run on 8-bit images (OpenCV's fixed-point Gaussian gives a pixel the same
@@ -256,7 +258,8 @@ def _roof_clutter(lot, side, rng, sun):
 
     if xb - xa > 6.0 and rng.random() < 0.6:
         x, y = spot(2.0)
-        _roof_object(lot, box(x - 1.2, y - 1.5, x + 1.2, y + 1.5), 2.6, _scaled(lot.color, 1.2), sun)
+        _roof_object(lot, box(x - 1.2, y - 1.5, x + 1.2, y + 1.5), 2.6, _scaled(lot.color, 1.2),
+                     sun)
     for _ in range(rng.integers(0, 3)):
         x, y = spot(1.0)
         _roof_object(lot, Point(x, y).buffer(rng.uniform(0.45, 0.7), 24), 1.3,

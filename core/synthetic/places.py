@@ -8,7 +8,6 @@ import math
 from dataclasses import replace
 
 import numpy as np
-from shapely import affinity
 from shapely.geometry import LineString, Point, box
 from shapely.ops import substring, unary_union
 
