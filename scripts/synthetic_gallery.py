@@ -16,7 +16,7 @@ from semantic_registration.core.synthetic.scene import generate_scene, random_sc
 from semantic_registration.core.transform import read_transform_json
 
 gdal.UseExceptions()
-TILE = 360
+TILE = 300
 
 
 def _ortho(path):
@@ -67,7 +67,7 @@ def main(out, seeds):
     while len(pairs) % cols:
         pairs.append(np.zeros_like(pairs[0]))
     grid = np.vstack([np.hstack(pairs[i:i + cols]) for i in range(0, len(pairs), cols)])
-    cv2.imwrite(out, grid[..., ::-1])
+    cv2.imwrite(out, grid[..., ::-1], [cv2.IMWRITE_PNG_COMPRESSION, 9])
 
 
 if __name__ == "__main__":

@@ -213,14 +213,17 @@ def control_points(layout, mis, params):
 
 
 def _corner_candidates(layout):
-    """Sharp convex corners of good-anchor markings that no car or tree hides in the ortho."""
+    """Sharp convex corners of good-anchor markings that no car, tree or pedestrian hides in the
+    ortho, on paint clear enough (and not worn away) for a person to click."""
     x0, y0, x1, y1 = layout.bounds
     hidden = [c.footprint().buffer(0.5) for c in layout.ortho_cars]
     hidden += [Point(t.x, t.y).buffer(t.crown_r + 0.3) for t in layout.trees]
+    hidden += [Point(p.x, p.y).buffer(p.radius + 0.3) for p in layout.ortho_people]
     out = []
     for m in layout.markings:
-        if not BY_ID[m.class_id].anchor or m.wear > 0.3:
+        if not BY_ID[m.class_id].anchor or m.wear > 0.3 or m.contrast < 0.5:
             continue
+        gone = m.missing.buffer(0.1) if m.missing is not None else None
         for poly in getattr(m.geometry, "geoms", [m.geometry]):
             ring = np.asarray(poly.exterior.coords)[:-1]
             for k in range(len(ring)):
@@ -228,7 +231,9 @@ def _corner_candidates(layout):
                 u, v = a - p, b - p
                 cosang = u @ v / (np.linalg.norm(u) * np.linalg.norm(v) + 1e-12)
                 inside = x0 + 1 < p[0] < x1 - 1 and y0 + 1 < p[1] < y1 - 1
-                if cosang > -0.3 and inside and not any(h.contains(Point(p)) for h in hidden):
+                seen = gone is None or not gone.contains(Point(p))
+                if cosang > -0.3 and inside and seen and not any(h.contains(Point(p))
+                                                                 for h in hidden):
                     out.append(p)
     return np.array(out)
 

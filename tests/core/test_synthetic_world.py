@@ -268,3 +268,17 @@ def test_every_layout_draws_with_the_demo_standard_too(name):
     assert lay.markings and lay.trajectory.length > 40.0
     assert all(m.geometry.is_valid and m.geometry.area > 0 for m in lay.paint)
     assert lay.on_carriageway(*lay.trajectory.interpolate(0.5, normalized=True).coords[0])
+
+
+def test_control_points_sit_on_clear_paint_corners(built):
+    from shapely.geometry import Point
+
+    from semantic_registration.core.controlpoints import read_gpkg
+
+    _, params, paths = built
+    points, _ = read_gpkg(paths["control_points"])
+    clear = [g for g, a in _names(paths["markings"]) if a["contrast"] >= 0.5]
+    assert points
+    for p in points:
+        near = min(g.boundary.distance(Point(p.dst_x, p.dst_y)) for g in clear)
+        assert near < 5 * params.picking_noise
