@@ -120,7 +120,7 @@ class _Plan:
     free_rings: object    # _free_rings of a free layout, else None
 
 
-CONCRETE_RGB = (168, 165, 158)
+CONCRETE_RGB = (150, 148, 142)   # weathered concrete: lighter than asphalt, greyed by traffic
 PEOPLE_RGB = [(40, 40, 45), (180, 40, 40), (60, 80, 150), (200, 200, 190), (90, 70, 50)]
 
 
