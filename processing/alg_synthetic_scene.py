@@ -68,6 +68,15 @@ class SyntheticSceneAlgorithm(SemregAlgorithm):
                                        Number.Double, d.scale_max_ppm, minValue=0.0,
                                        maxValue=100000.0),
           "Largest scale error, in parts per million (3000 = 3 per mille).", advanced=True)
+        p(QgsProcessingParameterNumber("ANISO_MAX_PPM", self.tr("Maximum x/y scale difference "
+                                                                "(ppm)"), Number.Double,
+                                       optional=True, minValue=0.0, maxValue=100000.0),
+          "Largest difference between the x and y scales of the misalignment, in ppm. Empty: "
+          "0, or 2000 with Randomize on.", advanced=True)
+        p(QgsProcessingParameterNumber("SHEAR_MAX", self.tr("Maximum shear"), Number.Double,
+                                       optional=True, minValue=0.0, maxValue=0.1),
+          "Largest shear k of the misalignment A = R·[[sx, k], [0, sy]]. Empty: 0, or 0.002 "
+          "with Randomize on.", advanced=True)
         p(QgsProcessingParameterNumber("DRIFT_X", self.tr("Drift east per 100 m (m)"),
                                        Number.Double, 0.0, minValue=-5.0, maxValue=5.0),
           "Slow drift added along the trajectory (east component, metres per 100 m driven); "
@@ -114,7 +123,9 @@ class SyntheticSceneAlgorithm(SemregAlgorithm):
             n_control=self.parameterAsInt(parameters, "N_CONTROL", context),
             picking_noise=num("PICKING_NOISE"),
             randomize=self.parameterAsBool(parameters, "RANDOMIZE", context),
-            layout=self._layout(parameters, context), width=num("WIDTH"))
+            layout=self._layout(parameters, context), width=num("WIDTH"),
+            aniso_max_ppm=self._optional(parameters, "ANISO_MAX_PPM", context),
+            shear_max=self._optional(parameters, "SHEAR_MAX", context))
         folder = self.parameterAsString(parameters, "OUTPUT_FOLDER", context)
         paths = generate_scene(folder, params, progress_for(feedback))
         for key in ("ortho", "markings", "control_points"):
@@ -129,3 +140,9 @@ class SyntheticSceneAlgorithm(SemregAlgorithm):
         choice = self.LAYOUT_OPTIONS[self.parameterAsEnum(parameters, "LAYOUT", context)]
         randomize = self.parameterAsBool(parameters, "RANDOMIZE", context)
         return choice if choice != "random" or randomize else None
+
+    def _optional(self, parameters, name, context):
+        """A number the user gave, or None (then the generator's default applies)."""
+        if parameters.get(name) in (None, ""):
+            return None
+        return self.parameterAsDouble(parameters, name, context)

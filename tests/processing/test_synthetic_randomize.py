@@ -31,3 +31,15 @@ def test_randomize_off_keeps_the_demo_style(semreg_provider, tmp_path):
     assert scene["params"]["randomize"] is False and scene["params"]["layout"] is None
     assert scene["style"]["layout"] == "four_way"
     assert scene["style"]["markings"]["family"] == "taiwan"
+
+
+def test_affine_parameters_reach_the_truth(semreg_provider, tmp_path):
+    import processing
+
+    result = processing.run("semreg:syntheticscene",
+                            {"SEED": 3, "LENGTH": 30, "CELL_SIZE": 0.05, "DENSITY": 150,
+                             "ANISO_MAX_PPM": 20000, "SHEAR_MAX": 0.01,
+                             "OUTPUT_FOLDER": str(tmp_path)})
+    truth = json.loads(Path(result["TRUTH"]).read_text())["decomposition"]
+    assert abs(truth["scale_x"] - truth["scale_y"]) > 1e-4
+    assert 0 < abs(truth["shear"]) < 0.011
