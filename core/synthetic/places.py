@@ -140,7 +140,7 @@ def curve(d, every):
         _arrow(d, "straight_arrow", _placed(x, y, heading), 0.0, 0.0, 0.0)
     text_lane = _along(centre, (lay.lanes - 0.5) * lay.lane_w)
     x, y, heading = _pose(text_lane, text_lane.length * 0.4)
-    text = arm_transform(_text(st), x, y, heading + math.pi)
+    text = arm_transform(_text(st, lay.lane_w), x, y, heading + math.pi)
     if lay.carriageway.contains(text):
         d.add("speed_limit_text", text)
     lay.trajectory = _along(centre, -lay.lane_w / 2 - 0.2)
@@ -186,16 +186,17 @@ def roundabout(d, every):
         place = lambda g, a=angle: arm_transform(g, xc, yc, a)  # noqa: E731
         entry = outer + 0.3
         _give_way(d, entry, place)
-        d.add("directional_restriction_line" if st.centre != "dashed" else "dashed_lane",
-              place(box(outer + 0.5, -st.centre_w / 2, outer + 40.0, st.centre_w / 2)),
-              st.centre_colour)
-        for side in (-1, 1):
-            d.add("edge_line", place(box(outer + 0.5, side * (h - 0.3) - st.edge_w / 2,
-                                         outer + 40.0, side * (h - 0.3) + st.edge_w / 2)))
         shifted = replace(st, crossing_len=min(st.crossing_len, 3.0))
         d.st = shifted     # crossings near a ring are short
         _crossing(d, outer + 2.0, place)
         d.st = st
+        lines_from = outer + 2.0 + shifted.crossing_len + 0.3   # the arm's lines start behind it
+        d.add("directional_restriction_line" if st.centre != "dashed" else "dashed_lane",
+              place(box(lines_from, -st.centre_w / 2, outer + 40.0, st.centre_w / 2)),
+              st.centre_colour)
+        for side in (-1, 1):
+            d.add("edge_line", place(box(lines_from, side * (h - 0.3) - st.edge_w / 2,
+                                         outer + 40.0, side * (h - 0.3) + st.edge_w / 2)))
         kind = _lane_arrows(d, k)[0]
         _arrow(d, kind, place, outer + 2.0 + shifted.crossing_len + 2.0 + st.arrow.length / 2,
                lay.lane_w / 2)

@@ -69,11 +69,11 @@ def arm_plan(lay, st):
     bike_x = None
     if st.bike_crossing:
         bike_x, x = x, x + 1.2 + 4 * st.bike_square
-    edge = x + 1.0 - 0.6
     zone_x = None
     if st.waiting_zone:
         zone_x, x = x, x + 3.4
     stop_x = x
+    edge = x + 0.4 if zone_x is None else stop_x   # edge lines frame the waiting zone's end
     text_x = stop_x + 3.0 + st.arrow.length + 3.0 + st.text_h / 2
     return ArmPlan(crossing_x, bike_x, zone_x, stop_x, 1.5, edge, stop_x + st.stop_w + 0.2,
                    text_x)
@@ -125,9 +125,14 @@ def road_lines(d, plan=None, cuts=None, closed_side=0):
             if side != closed_side:
                 _edge(d, side, a, b)
         _centre(d, a, b)
-    if closed_side:
+    if closed_side:   # runs past the junction's mouth, stopping where the arms' markings lie
+        lo, hi = plan.crossing_x - 0.3, plan.edge_margin
         x0, _, x1, _ = lay.bounds
-        _edge(d, closed_side, x0, x1)
+        edges = [x0] + [x for cx in lay.intersections
+                        for x in (cx - hi, cx - lo, cx + lo, cx + hi)] + [x1]
+        for a, b in zip(edges[::2], edges[1::2]):
+            if b - a > 1.0:
+                _edge(d, closed_side, a, b)
     # kerb line on one side: no parking
     if st.kerb_line:
         for a, b in free_stretches(lay, h + 20.0, cuts):
@@ -219,18 +224,47 @@ def intersection(d, cx, arms=(0, 1, 2, 3), give_way_arms=()):
         if k in give_way_arms:
             _give_way(d, stop_x, place)
         else:
-            d.add("stop_line", place(box(stop_x, 0.25, stop_x + st.stop_w, h - 0.3)))
+            d.add("stop_line", place(box(stop_x, _stop_start(d), stop_x + st.stop_w,
+                                         _stop_end(d))))
         arrow_x = stop_x + plan.arrow_gap + rng.uniform(0, 2)
         for i, kind in enumerate(_lane_arrows(d, k)):
             lane_c = lay.lane_w * (i + 0.5)
             _arrow(d, kind, place, arrow_x + st.arrow.length / 2, lane_c)
 
 
+def _stop_start(d):
+    """Where a stop line starts across the road: beside the centre line."""
+    st = d.st
+    if st == MarkingStyle():
+        return 0.25
+    reach = st.centre_w / 2 if st.centre != "double_solid" else st.centre_gap / 2 + st.centre_w
+    return max(0.25, reach + 0.05)
+
+
+def _stop_end(d):
+    """Where a stop line ends across the road: at the edge line (the demo: 0.3 m short of the
+    kerb, over the edge line's inner half)."""
+    h = d.lay.half_road
+    return h - 0.3 if d.st == MarkingStyle() else h - 0.3 - d.st.edge_w / 2 - 0.02
+
+
 def _arrow(d, kind, place, x, y, heading=math.pi):
     """An arrow centred at (x, y) of the frame `place` maps, pointing along `heading`."""
     name, shape = arrow_shape(kind, d.st.arrow)
+    shape = fit_lane(shape, d.lay.lane_w, d.st)
     arrow = affinity.rotate(shape, heading, origin=(0, 0), use_radians=True)
     d.add(name, place(affinity.translate(arrow, x, y)), kind=kind)
+
+
+def fit_lane(shape, lane_w, st):
+    """A marking drawn along +x narrowed across (y) to stay off its lane's lines: wide heads
+    and turn branches of one standard on another standard's narrow lanes."""
+    if st == MarkingStyle():
+        return shape
+    _, y0, _, y1 = shape.bounds
+    room = lane_w / 2 - 0.4 - st.edge_w / 2
+    reach = max(-y0, y1)
+    return shape if reach <= room else affinity.scale(shape, 1.0, room / reach, origin=(0, 0))
 
 
 def _give_way(d, x, place):
@@ -250,7 +284,8 @@ def speed_texts(d, at=None):
     plan = arm_plan(lay, st)
     for cx in (lay.intersections if at is None else at):
         for angle in (0.0, math.pi):
-            text = affinity.rotate(_text(st), math.pi, origin=(0, 0), use_radians=True)
+            text = affinity.rotate(_text(st, lay.lane_w), math.pi, origin=(0, 0),
+                                   use_radians=True)
             g = arm_transform(affinity.translate(text, plan.text_x,
                                                  lay.lane_w * (lay.lanes - 0.5)),
                               cx, lay.road_y, angle)
@@ -258,10 +293,13 @@ def speed_texts(d, at=None):
                 d.add("speed_limit_text", g)
 
 
-def _text(st):
+def _text(st, lane_w=None):
     if st == MarkingStyle():
         return shapes.speed_text("50")
+    n = len(st.speed)
     width = 0.32 * st.text_h
+    if lane_w is not None:   # digits side by side stay clear of the lane's lines
+        width = min(width, (lane_w - 1.0 - st.text_stroke - 0.3 * (n - 1)) / n)
     return shapes.speed_text(st.speed, st.text_h, width, st.text_stroke)
 
 
@@ -320,7 +358,6 @@ def straight(d, every, highway=False):
     _setup(d)
     lay.carriageway = carriageway(lay)
     xc = lay.origin[0] + lay.width * float(d.extra.uniform(0.35, 0.65))
-    h = lay.half_road
     if highway:
         road_lines(d, cuts=[])
         _gore(d)
@@ -335,11 +372,13 @@ def straight(d, every, highway=False):
         place = lambda g, a=angle: arm_transform(g, xc, lay.road_y, a)  # noqa: E731
         if angle == 0.0:
             _crossing(d, -st.crossing_len / 2, place)
-        d.add("stop_line", place(box(plan.stop_x, 0.25, plan.stop_x + st.stop_w, h - 0.3)))
+        d.add("stop_line", place(box(plan.stop_x, _stop_start(d), plan.stop_x + st.stop_w,
+                                     _stop_end(d))))
         ax = plan.stop_x + 3.0 + float(d.extra.uniform(0, 2))
         for i, kind in enumerate(("straight_arrow",) * lay.lanes):
             _arrow(d, kind, place, ax + st.arrow.length / 2, lay.lane_w * (i + 0.5))
-    _bike_lane(d)
+    text_x = arm_plan(lay, st).text_x
+    _bike_lane(d, xc, text_x + st.text_h / 2 + 1.0)
     speed_texts(d, at=[xc])
 
 
@@ -359,16 +398,18 @@ def _gore(d):
                                            COMMON["hatch_gap"].draw(d.extra)))
 
 
-def _bike_lane(d):
-    """Half the time: a cycle lane along the right edge, with bicycle symbols (no class)."""
+def _bike_lane(d, xc, margin):
+    """Half the time: a cycle lane along the right edge, with bicycle symbols (no class), away
+    from the `margin` metres either side of the crossing at `xc` (stop lines, arrows, text)."""
     lay, st = d.lay, d.st
     if d.extra.random() < 0.5:
         return
     y = lay.road_y - lay.half_road + 1.6
-    x0, _, x1, _ = lay.bounds
-    d.add(CLASS_OF["bicycle_lane_line"], box(x0, y - st.edge_w / 2, x1, y + st.edge_w / 2))
-    for x in np.arange(x0 + 6.0, x1 - 3.0, float(d.extra.uniform(12.0, 25.0))):
-        d.other("bicycle_symbol", affinity.translate(shapes.bicycle_symbol(), x, y - 0.8))
+    step = float(d.extra.uniform(12.0, 25.0))
+    for a, b in free_stretches(lay, margin, [xc]):
+        d.add(CLASS_OF["bicycle_lane_line"], box(a, y - st.edge_w / 2, b, y + st.edge_w / 2))
+        for x in np.arange(a + 3.0, b - 3.0, step):
+            d.other("bicycle_symbol", affinity.translate(shapes.bicycle_symbol(), x, y - 0.8))
 
 
 def narrow(d, every):
@@ -384,7 +425,7 @@ def narrow(d, every):
     d.add("stop_line", box(xs, lay.road_y - lay.half_road + 0.3, xs + st.stop_w,
                            lay.road_y - 0.2))
     if d.extra.random() < 0.7:
-        text = affinity.translate(_text(st), xs - st.text_h / 2 - 4.0,
+        text = affinity.translate(_text(st, lay.lane_w), xs - st.text_h / 2 - 4.0,
                                   lay.road_y - lay.lane_w / 2)
         if lay.carriageway.contains(text):
             d.add("speed_limit_text", text)
@@ -406,11 +447,14 @@ def parking_lot(d, every):
     d.other("parking_stall", unary_union([g.envelope for g in lines]))
     lay.stalls = [(x + stall_w / 2, ry + s * (aisle / 2 + stall_l / 2))
                          for s in (-1, 1) for x in np.arange(x0 + 1.0, x1 - stall_w, stall_w)]
+    xc = x0 + lay.width * float(d.extra.uniform(0.3, 0.7))
     for x in np.arange(x0 + 5.0, x1 - 5.0, float(d.extra.uniform(12.0, 20.0))):
+        lo, hi = x - st.arrow.length / 2 - 0.5, x + 3.0 + st.arrow.length / 2 + 0.5
+        if lo < xc + 3.0 and hi > xc:
+            continue   # keep the arrows (a pair, 3 m apart) off the crossing
         kind = ("straight_arrow", "turn_left_arrow", "turn_right_arrow")[d.extra.integers(3)]
         _arrow(d, kind, lambda g: g, x, ry - aisle / 4, 0.0)
         _arrow(d, "straight_arrow", lambda g: g, x + 3.0, ry + aisle / 4, math.pi)
-    xc = x0 + lay.width * float(d.extra.uniform(0.3, 0.7))
     d.add(CROSSING_CLASS, arm_transform(shapes.stripes(0.0, 3.0, -aisle / 2, aisle / 2,
                                                         st.stripe_w, st.stripe_gap, 0.3),
                                          xc, ry, 0.0), kind="zebra")

@@ -282,3 +282,16 @@ def test_control_points_sit_on_clear_paint_corners(built):
     for p in points:
         near = min(g.boundary.distance(Point(p.dst_x, p.dst_y)) for g in clear)
         assert near < 5 * params.picking_noise
+
+
+@pytest.mark.parametrize("name", LAYOUTS)
+def test_markings_of_different_classes_do_not_overlap(name):
+    """Each truth pixel has one class: arrows and text fit their lanes, lines stop at
+    crossings, stop lines end at the edge and centre lines."""
+    for seed in range(4):
+        lay = make_layout(seed, 50.0, style=draw_style(seed, name), depth=40.0)
+        ms = lay.markings
+        overlap = sum(a.geometry.intersection(b.geometry).area
+                      for i, a in enumerate(ms) for b in ms[i + 1:]
+                      if a.class_id != b.class_id and a.geometry.intersects(b.geometry))
+        assert overlap < 0.02, (name, seed, overlap)
