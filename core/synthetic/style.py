@@ -6,7 +6,7 @@ with it the generator draws exactly the scenes it always drew. `draw_style(seed)
 field from the ranges real roads and sensors span (core/standards.py for the markings), from a
 random stream of its own, so the same seed gives the same style.
 """
-from dataclasses import dataclass, field, replace
+from dataclasses import dataclass, replace
 
 import numpy as np
 
@@ -14,7 +14,8 @@ from .. import standards
 from ..errors import InputError
 from .shapes import ArrowSpec
 
-LAYOUTS = ("four_way", "t_junction", "straight", "parking_lot", "highway", "narrow")
+LAYOUTS = ("four_way", "t_junction", "straight", "curve", "roundabout", "parking_lot",
+           "highway", "narrow")
 SPEEDS = ("20", "30", "40", "50", "60", "70", "80", "90", "100", "110")
 
 
@@ -99,7 +100,6 @@ class Style:
     occluders: OccluderStyle = OccluderStyle()
     ortho: OrthoStyle = OrthoStyle()
     lidar: LidarStyle = LidarStyle()
-    extras: dict = field(default_factory=dict, compare=False)
 
 
 def check_layout(name):
@@ -130,8 +130,10 @@ def _markings(rng, family, kind):
     std, choice = standards.FAMILIES[family], standards.FAMILY_CHOICES[family]
     common = standards.COMMON
     draw = {name: r.draw(rng) for name, r in std.items()}
-    lanes = {"highway": 3, "narrow": 1, "parking_lot": 1}.get(kind, int(rng.integers(1, 4)))
-    lane_w = draw["lane_width"] if kind != "narrow" else float(rng.uniform(2.75, 3.1))
+    # six-lane roads are rarer than two- and four-lane ones (and fill a 40 m scene)
+    lanes = {"highway": 3, "narrow": 1, "parking_lot": 1}.get(
+        kind, int(rng.choice([1, 2, 3], p=[0.35, 0.5, 0.15])))
+    lane_w = draw["lane_width"] if kind != "narrow" else common["narrow_lane_width"].draw(rng)
     dash, gap = draw["dash_length"], draw["dash_gap"]
     if kind == "highway":
         dash, gap = common["highway_dash_length"].draw(rng), common["highway_dash_gap"].draw(rng)
@@ -143,16 +145,17 @@ def _markings(rng, family, kind):
                       head=_pick(rng, choice["arrow_head"]),
                       turn_deg=common["turn_angle_deg"].draw(rng))
     centre_colour = _pick(rng, choice["centre_colour"])
+    kerb = _pick(rng, ("", "yellow", "red") if family == "east_asian" else ("", "yellow"))
     return MarkingStyle(
         family=family, lanes=lanes, lane_w=lane_w, line_w=draw["line_width"],
         edge_w=min(0.3, draw["line_width"] * rng.uniform(1.0, 1.6)), dash=dash, gap=gap,
         centre=_pick(rng, standards.CHOICES["centre_line"]), centre_colour=centre_colour,
         centre_w=draw["line_width"], centre_gap=draw["double_line_gap"],
-        kerb_line=_pick(rng, ("", "yellow", "red") if family == "east_asian" else ("", "yellow")),
+        kerb_line="" if kind == "highway" else kerb,   # no parking rules on a motorway
         stop_w=draw["stop_width"], crossing=_pick(rng, choice["crossing"]),
         stripe_w=draw["crossing_stripe_width"], stripe_gap=draw["crossing_stripe_gap"],
         crossing_len=draw["crossing_length"], bike_crossing=bool(rng.random() < 0.5),
-        bike_square=draw["bike_square"], waiting_zone=choice["waiting_zone"] and rng.random() < 0.7,
+        bike_square=draw["bike_square"], waiting_zone=choice["waiting_zone"] and rng.random() < 0.5,
         arrow=arrow, speed=_pick(rng, SPEEDS), text_h=draw["text_height"],
         text_stroke=draw["text_stroke"], give_way=_pick(rng, ("teeth", "broken")),
         wear_max=float(rng.uniform(0.2, 0.8)),
