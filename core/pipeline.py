@@ -76,13 +76,8 @@ def register(ortho, pointclouds, folder, params=None, progress=NO_PROGRESS):
         raise CrsError(f"the ortho {ortho} has no CRS; assign it one (QGIS: Layer Properties "
                        "› Source › Assigned CRS, then export; or gdal_edit.py -a_srs "
                        "EPSG:xxxx) and run again")
-    created = _make_folder(folder)
-    try:
-        return _register(ortho, ortho_grid, pointclouds, folder, params, progress)
-    except BaseException:
-        if created and not os.listdir(folder):
-            os.rmdir(folder)    # a run that wrote nothing leaves no empty folder either
-        raise
+    _make_folder(folder)
+    return _register(ortho, ortho_grid, pointclouds, folder, params, progress)
 
 
 def _register(ortho, ortho_grid, pointclouds, folder, params, progress):
@@ -208,13 +203,9 @@ def _require_verdict(verification, params, paths, fit):
 
 
 def _make_folder(folder):
-    """Create the output folder; True when this run created it."""
     if os.path.exists(folder) and not os.path.isdir(folder):
         raise InputError(f"the output folder {folder} is an existing file; choose a folder")
-    if os.path.isdir(folder):
-        return False
-    os.makedirs(folder)
-    return True
+    os.makedirs(folder, exist_ok=True)
 
 
 def _remove(*paths):

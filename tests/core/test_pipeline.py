@@ -101,7 +101,7 @@ def test_an_ortho_without_crs_is_refused(test_scene, tmp_path):
     bare = _blank_copy(test_scene["ortho"], tmp_path / "bare.tif", crs=False)
     with pytest.raises(CrsError, match="bare.tif has no CRS; assign it one"):
         register(bare, [test_scene["pointcloud"]], str(tmp_path / "run"))
-    assert not (tmp_path / "run").exists()      # a run that wrote nothing leaves no folder
+    assert not (tmp_path / "run").exists()      # refused before anything was made
 
 
 def test_an_output_folder_that_is_a_file_is_refused(test_scene, tmp_path):
