@@ -130,88 +130,123 @@
   <context>
     <name>EstimateTransformAlgorithm</name>
     <message>
-      <location filename="../processing/alg_estimate_transform.py" line="17" />
+      <location filename="../processing/alg_estimate_transform.py" line="21" />
       <source>Estimate transform</source>
       <translation>Estimer la transformation</translation>
     </message>
     <message>
-      <location filename="../processing/alg_estimate_transform.py" line="18" />
-      <source>Stage 5. Fits the transform that maps point-cloud coordinates onto the ortho (X = a·x + b·y + e, Y = c·x + d·y + f) by least squares on the matches, around a local origin so large map coordinates lose no precision. Writes the transform JSON (with residual statistics, standard errors, the decomposition into scales, rotation and shear, and warnings), the residual vectors and a QGIS Georeferencer .points file of the matches used.</source>
+      <location filename="../processing/alg_estimate_transform.py" line="22" />
+      <source>Stage 5. Fits the transform that maps point-cloud coordinates onto the ortho (X = a·x + b·y + e, Y = c·x + d·y + f) by least squares on the matches, around a local origin so large map coordinates lose no precision. Writes the transform JSON (with residual statistics, standard errors, the decomposition into scales, rotation and shear, and warnings), the residual vectors and a QGIS Georeferencer .points file of the matches used. With the two semantic rasters, the transform is verified against all the markings of the overlap; a failed verification (or a doubtful one, unless accepted; without the rasters it cannot be verified and is doubtful) writes no transform and says why.</source>
       <translation type="unfinished" />
     </message>
     <message>
-      <location filename="../processing/alg_estimate_transform.py" line="27" />
+      <location filename="../processing/alg_estimate_transform.py" line="34" />
       <source>Matches, normally the kept ones from semreg:filtermatches.</source>
       <translation type="unfinished" />
     </message>
     <message>
-      <location filename="../processing/alg_estimate_transform.py" line="27" />
+      <location filename="../processing/alg_estimate_transform.py" line="34" />
       <source>Matches</source>
       <translation type="unfinished" />
     </message>
     <message>
-      <location filename="../processing/alg_estimate_transform.py" line="30" />
+      <location filename="../processing/alg_estimate_transform.py" line="37" />
       <source>Skip features whose status is 'rejected' (for a layer that holds both).</source>
       <translation type="unfinished" />
     </message>
     <message>
-      <location filename="../processing/alg_estimate_transform.py" line="30" />
+      <location filename="../processing/alg_estimate_transform.py" line="37" />
       <source>Use only kept matches</source>
       <translation type="unfinished" />
     </message>
     <message>
-      <location filename="../processing/alg_estimate_transform.py" line="32" />
+      <location filename="../processing/alg_estimate_transform.py" line="39" />
       <source>auto (default): the affine only where the matches cover an area (spread ratio 0.4 or more) and predict each half of themselves from the other half at least 5 % better with it, else the similarity. Matches along a single road lie in a thin strip: an affine fitted on them tilts its cross-road terms with the markings' small segmentation biases and errs more the farther from the road it is used. Or affine (6 parameters, the paper's), similarity (4: shift, rotation, one scale) or translation (2).</source>
       <translation type="unfinished" />
     </message>
     <message>
-      <location filename="../processing/alg_estimate_transform.py" line="32" />
+      <location filename="../processing/alg_estimate_transform.py" line="39" />
       <source>Transform model</source>
       <translation type="unfinished" />
     </message>
     <message>
-      <location filename="../processing/alg_estimate_transform.py" line="50" />
+      <location filename="../processing/alg_estimate_transform.py" line="57" />
       <source>The point cloud's intensity raster: with it, the refinement compares only the cells the point cloud covers (a marking the drive half saw would pull a window).</source>
       <translation type="unfinished" />
     </message>
     <message>
-      <location filename="../processing/alg_estimate_transform.py" line="50" />
+      <location filename="../processing/alg_estimate_transform.py" line="57" />
       <source>Target raster (intensity)</source>
       <translation type="unfinished" />
     </message>
     <message>
-      <location filename="../processing/alg_estimate_transform.py" line="54" />
-      <source>The transform file read by semreg:assessaccuracy and semreg:applytransform.</source>
-      <translation type="unfinished" />
-    </message>
-    <message>
-      <location filename="../processing/alg_estimate_transform.py" line="54" />
-      <source>Transform JSON</source>
-      <translation type="unfinished" />
-    </message>
-    <message>
-      <location filename="../processing/alg_estimate_transform.py" line="57" />
-      <source>Residual vectors</source>
+      <location filename="../processing/alg_estimate_transform.py" line="61" />
+      <source>The prior of the verification's search over the whole overlap: the point cloud's largest shift at the centre of its data.</source>
       <translation type="unfinished" />
     </message>
     <message>
       <location filename="../processing/alg_estimate_transform.py" line="61" />
+      <source>Largest expected offset (m)</source>
+      <translation type="unfinished" />
+    </message>
+    <message>
+      <location filename="../processing/alg_estimate_transform.py" line="66" />
+      <source>... and its largest rotation about that centre.</source>
+      <translation type="unfinished" />
+    </message>
+    <message>
+      <location filename="../processing/alg_estimate_transform.py" line="66" />
+      <source>Largest rotation (°)</source>
+      <translation type="unfinished" />
+    </message>
+    <message>
+      <location filename="../processing/alg_estimate_transform.py" line="70" />
+      <source>Write a transform the verification doubts (or could not verify, without the semantic rasters), after checking it yourself. A failed one is never written.</source>
+      <translation type="unfinished" />
+    </message>
+    <message>
+      <location filename="../processing/alg_estimate_transform.py" line="70" />
+      <source>Accept a doubtful transform</source>
+      <translation type="unfinished" />
+    </message>
+    <message>
+      <location filename="../processing/alg_estimate_transform.py" line="74" />
+      <source>The transform file read by semreg:assessaccuracy and semreg:applytransform.</source>
+      <translation type="unfinished" />
+    </message>
+    <message>
+      <location filename="../processing/alg_estimate_transform.py" line="74" />
+      <source>Transform JSON</source>
+      <translation type="unfinished" />
+    </message>
+    <message>
+      <location filename="../processing/alg_estimate_transform.py" line="77" />
+      <source>Residual vectors</source>
+      <translation type="unfinished" />
+    </message>
+    <message>
+      <location filename="../processing/alg_estimate_transform.py" line="81" />
       <source>Lines from each match's reference point to where the transform puts its point-cloud point (fields dx, dy, residual).</source>
       <translation type="unfinished" />
     </message>
     <message>
-      <location filename="../processing/alg_estimate_transform.py" line="63" />
+      <location filename="../processing/alg_estimate_transform.py" line="83" />
       <source>The matches used, as a QGIS Georeferencer .points file.</source>
       <translation type="unfinished" />
     </message>
     <message>
-      <location filename="../processing/alg_estimate_transform.py" line="63" />
+      <location filename="../processing/alg_estimate_transform.py" line="83" />
       <source>Georeferencer .points file</source>
       <translation type="unfinished" />
     </message>
     <message>
-      <location filename="../processing/alg_estimate_transform.py" line="69" />
+      <location filename="../processing/alg_estimate_transform.py" line="89" />
       <source>Warnings</source>
+      <translation type="unfinished" />
+    </message>
+    <message>
+      <location filename="../processing/alg_estimate_transform.py" line="90" />
+      <source>Verification verdict</source>
       <translation type="unfinished" />
     </message>
   </context>
@@ -367,7 +402,7 @@
     </message>
     <message>
       <location filename="../processing/alg_filter_matches.py" line="39" />
-      <source>A match whose ends are farther apart than this cannot be right, whatever its score (the point cloud's error is bounded). 0 turns the test off.</source>
+      <source>The point cloud's largest shift at the centre of the matches: a match longer than this and the rotation below allow cannot be right, whatever its score. 0 turns the test off.</source>
       <translation type="unfinished" />
     </message>
     <message>
@@ -376,37 +411,47 @@
       <translation type="unfinished" />
     </message>
     <message>
-      <location filename="../processing/alg_filter_matches.py" line="44" />
+      <location filename="../processing/alg_filter_matches.py" line="45" />
+      <source>The point cloud's largest rotation about that centre: a match at distance r from it may be longer than the offset by what this rotation moves a point at r.</source>
+      <translation type="unfinished" />
+    </message>
+    <message>
+      <location filename="../processing/alg_filter_matches.py" line="45" />
+      <source>Largest rotation (°)</source>
+      <translation type="unfinished" />
+    </message>
+    <message>
+      <location filename="../processing/alg_filter_matches.py" line="50" />
       <source>Largest distance to the consensus transform for a match to be kept, in map units. About five cells: 0.1 m at 2 cm, 1 m at 0.2 m.</source>
       <translation type="unfinished" />
     </message>
     <message>
-      <location filename="../processing/alg_filter_matches.py" line="44" />
+      <location filename="../processing/alg_filter_matches.py" line="50" />
       <source>RANSAC threshold (m)</source>
       <translation type="unfinished" />
     </message>
     <message>
-      <location filename="../processing/alg_filter_matches.py" line="49" />
+      <location filename="../processing/alg_filter_matches.py" line="55" />
       <source>Model RANSAC fits: auto (default) and affine fit the affine (6 parameters), the most tolerant, so no true match is lost before semreg:estimatetransform chooses the model; similarity (4) or translation (2).</source>
       <translation type="unfinished" />
     </message>
     <message>
-      <location filename="../processing/alg_filter_matches.py" line="49" />
+      <location filename="../processing/alg_filter_matches.py" line="55" />
       <source>Transform model</source>
       <translation type="unfinished" />
     </message>
     <message>
-      <location filename="../processing/alg_filter_matches.py" line="59" />
+      <location filename="../processing/alg_filter_matches.py" line="65" />
       <source>Kept</source>
       <translation type="unfinished" />
     </message>
     <message>
-      <location filename="../processing/alg_filter_matches.py" line="60" />
+      <location filename="../processing/alg_filter_matches.py" line="66" />
       <source>Rejected</source>
       <translation type="unfinished" />
     </message>
     <message>
-      <location filename="../processing/alg_filter_matches.py" line="64" />
+      <location filename="../processing/alg_filter_matches.py" line="70" />
       <source>Counts (JSON)</source>
       <translation type="unfinished" />
     </message>
@@ -468,211 +513,191 @@
     </message>
     <message>
       <location filename="../processing/alg_match_features.py" line="21" />
-      <source>Stage 3. Finds tie points between the point cloud's intensity raster (target) and the orthophoto (reference). Both are resampled to one cell size over their overlap, so a difference in resolution does not matter, and matched window by window: each window pair is the same map window in both rasters. By default the semantic rasters of semreg:segmentmarkings are matched, drawn alike for both sensors (each class one grey level on black), with XFeat + LighterGlue; windows without markings are skipped. A coarse search first finds the target's rotation (up to ±30° by default, beyond the paper's 15° limit) and offset on a few windows rich in markings; every window is then matched with the target pre-aligned, and per window only the matches that agree on one residual are kept (this removes matches off by one stripe of a crossing). Matches longer than the largest expected offset are dropped. Output: match lines from target to reference point with the class at each end (for semreg:filtermatches).</source>
+      <source>Stage 3. Finds tie points between the point cloud's intensity raster (target) and the orthophoto (reference). Both are resampled to one cell size over their overlap, so a difference in resolution does not matter, and matched window by window: each window pair is the same map window in both rasters. By default the semantic rasters of semreg:segmentmarkings are matched, drawn alike for both sensors (each class one grey level on black), with XFeat + LighterGlue; windows without markings are skipped. First the target's rotation (up to ±30° by default, beyond the paper's 15° limit) and offset are found by correlating all the markings of both semantic rasters over the whole overlap, so a repeated pattern cannot outvote the rest; every window is then matched with the target pre-aligned, and per window only the matches that agree on one residual near the alignment are kept (this removes matches off by one stripe of a crossing). Output: match lines from target to reference point with the class at each end (for semreg:filtermatches).</source>
       <translation type="unfinished" />
     </message>
     <message>
-      <location filename="../processing/alg_match_features.py" line="37" />
+      <location filename="../processing/alg_match_features.py" line="38" />
       <source>The UAV orthophoto (RGB) the point cloud is registered to.</source>
       <translation type="unfinished" />
     </message>
     <message>
-      <location filename="../processing/alg_match_features.py" line="37" />
+      <location filename="../processing/alg_match_features.py" line="38" />
       <source>Reference raster (ortho)</source>
       <translation type="unfinished" />
     </message>
     <message>
-      <location filename="../processing/alg_match_features.py" line="39" />
+      <location filename="../processing/alg_match_features.py" line="40" />
       <source>The point cloud's ground-intensity raster from semreg:rasterizepointcloud, in the ortho's CRS.</source>
       <translation type="unfinished" />
     </message>
     <message>
-      <location filename="../processing/alg_match_features.py" line="39" />
+      <location filename="../processing/alg_match_features.py" line="40" />
       <source>Target raster (intensity)</source>
       <translation type="unfinished" />
     </message>
     <message>
-      <location filename="../processing/alg_match_features.py" line="42" />
+      <location filename="../processing/alg_match_features.py" line="43" />
       <source>Class raster of the ortho from semreg:segmentmarkings (0 = background). Needed to match on semantic images; otherwise it gives each match its class.</source>
       <translation type="unfinished" />
     </message>
     <message>
-      <location filename="../processing/alg_match_features.py" line="43" />
+      <location filename="../processing/alg_match_features.py" line="44" />
       <source>Reference semantic raster</source>
       <translation type="unfinished" />
     </message>
     <message>
-      <location filename="../processing/alg_match_features.py" line="46" />
+      <location filename="../processing/alg_match_features.py" line="47" />
       <source>Class raster of the intensity raster from semreg:segmentmarkings.</source>
       <translation type="unfinished" />
     </message>
     <message>
-      <location filename="../processing/alg_match_features.py" line="47" />
+      <location filename="../processing/alg_match_features.py" line="48" />
       <source>Target semantic raster</source>
       <translation type="unfinished" />
     </message>
     <message>
-      <location filename="../processing/alg_match_features.py" line="49" />
+      <location filename="../processing/alg_match_features.py" line="50" />
       <source>xfeat_lighterglue: fast learned detector + matcher (default); aliked_lightglue: slower, more accurate; sift_flann, rootsift_flann: the paper's hand-crafted baselines; custom_onnx: your own detector and matcher files (below).</source>
       <translation type="unfinished" />
     </message>
     <message>
-      <location filename="../processing/alg_match_features.py" line="49" />
+      <location filename="../processing/alg_match_features.py" line="50" />
       <source>Method</source>
       <translation type="unfinished" />
     </message>
     <message>
-      <location filename="../processing/alg_match_features.py" line="53" />
+      <location filename="../processing/alg_match_features.py" line="54" />
       <source>semantic: the class images (robust across sensors); original: the ortho's luminance against the stretched intensity, for comparison.</source>
       <translation type="unfinished" />
     </message>
     <message>
-      <location filename="../processing/alg_match_features.py" line="53" />
+      <location filename="../processing/alg_match_features.py" line="54" />
       <source>Match on</source>
       <translation type="unfinished" />
     </message>
     <message>
-      <location filename="../processing/alg_match_features.py" line="57" />
+      <location filename="../processing/alg_match_features.py" line="58" />
       <source>Both rasters are resampled to this cell for matching. Default: the coarser of the two rasters' cells.</source>
       <translation type="unfinished" />
     </message>
     <message>
-      <location filename="../processing/alg_match_features.py" line="57" />
+      <location filename="../processing/alg_match_features.py" line="58" />
       <source>Common cell size (m)</source>
       <translation type="unfinished" />
     </message>
     <message>
-      <location filename="../processing/alg_match_features.py" line="61" />
+      <location filename="../processing/alg_match_features.py" line="62" />
       <source>Edge of the square windows matched at a time (1024 cells: 20 m at 2 cm).</source>
       <translation type="unfinished" />
     </message>
     <message>
-      <location filename="../processing/alg_match_features.py" line="61" />
+      <location filename="../processing/alg_match_features.py" line="62" />
       <source>Window size (cells)</source>
       <translation type="unfinished" />
     </message>
     <message>
-      <location filename="../processing/alg_match_features.py" line="64" />
+      <location filename="../processing/alg_match_features.py" line="65" />
       <source>Least overlap of neighbouring windows, so markings on a window edge are matched whole in one of them. Less than half the window.</source>
       <translation type="unfinished" />
     </message>
     <message>
-      <location filename="../processing/alg_match_features.py" line="64" />
+      <location filename="../processing/alg_match_features.py" line="65" />
       <source>Window overlap (cells)</source>
       <translation type="unfinished" />
     </message>
     <message>
-      <location filename="../processing/alg_match_features.py" line="68" />
-      <source>The point cloud's georeferencing error cannot exceed this: longer matches are dropped, however good their score. Raise it for large rotations over large areas. 0 turns the test off.</source>
+      <location filename="../processing/alg_match_features.py" line="69" />
+      <source>The point cloud's largest shift at the centre of its data: the alignment is searched within it, and a match farther than this from where the alignment puts it is dropped, however good its score. 0 turns the limit off.</source>
       <translation type="unfinished" />
     </message>
     <message>
-      <location filename="../processing/alg_match_features.py" line="68" />
+      <location filename="../processing/alg_match_features.py" line="69" />
       <source>Largest expected offset (m)</source>
       <translation type="unfinished" />
     </message>
     <message>
-      <location filename="../processing/alg_match_features.py" line="73" />
-      <source>The coarse search tries target rotations up to ± this angle (learned methods only; SIFT is rotation invariant). 0: no rotation search.</source>
+      <location filename="../processing/alg_match_features.py" line="74" />
+      <source>The alignment is searched over target rotations up to ± this angle about the centre of its data (beyond the learned matchers' 15° limit). 0: no rotation.</source>
       <translation type="unfinished" />
     </message>
     <message>
-      <location filename="../processing/alg_match_features.py" line="73" />
+      <location filename="../processing/alg_match_features.py" line="74" />
       <source>Largest rotation (°)</source>
       <translation type="unfinished" />
     </message>
     <message>
-      <location filename="../processing/alg_match_features.py" line="77" />
-      <source>Angle between two tries of the rotation search; the best try is then refined.</source>
+      <location filename="../processing/alg_match_features.py" line="78" />
+      <source>Per window, keep the matches within this distance of the residual most matches agree on after the alignment. Default: 4 cells. 0 turns it off.</source>
       <translation type="unfinished" />
     </message>
     <message>
-      <location filename="../processing/alg_match_features.py" line="77" />
-      <source>Rotation search step (°)</source>
-      <translation type="unfinished" />
-    </message>
-    <message>
-      <location filename="../processing/alg_match_features.py" line="81" />
-      <source>How many windows rich in markings (spread over the area) the coarse search uses.</source>
-      <translation type="unfinished" />
-    </message>
-    <message>
-      <location filename="../processing/alg_match_features.py" line="81" />
-      <source>Windows for the search</source>
-      <translation type="unfinished" />
-    </message>
-    <message>
-      <location filename="../processing/alg_match_features.py" line="85" />
-      <source>Per window, keep the matches within this distance of the residual most matches agree on after the coarse alignment. Default: 4 cells. 0 turns it off.</source>
-      <translation type="unfinished" />
-    </message>
-    <message>
-      <location filename="../processing/alg_match_features.py" line="85" />
+      <location filename="../processing/alg_match_features.py" line="78" />
       <source>Consistency tolerance (m)</source>
       <translation type="unfinished" />
     </message>
     <message>
-      <location filename="../processing/alg_match_features.py" line="90" />
+      <location filename="../processing/alg_match_features.py" line="83" />
       <source>Matches scoring below this (matcher confidence, or SIFT's ratio-test margin) are dropped.</source>
       <translation type="unfinished" />
     </message>
     <message>
-      <location filename="../processing/alg_match_features.py" line="90" />
+      <location filename="../processing/alg_match_features.py" line="83" />
       <source>Least match score</source>
       <translation type="unfinished" />
     </message>
     <message>
-      <location filename="../processing/alg_match_features.py" line="94" />
+      <location filename="../processing/alg_match_features.py" line="87" />
       <source>The strongest keypoints kept per window image; fewer is faster (the learned matchers' time grows with the square). 0: the method's default (1536 learned, 4096 SIFT).</source>
       <translation type="unfinished" />
     </message>
     <message>
-      <location filename="../processing/alg_match_features.py" line="94" />
+      <location filename="../processing/alg_match_features.py" line="87" />
       <source>Keypoints per image</source>
       <translation type="unfinished" />
     </message>
     <message>
-      <location filename="../processing/alg_match_features.py" line="99" />
+      <location filename="../processing/alg_match_features.py" line="92" />
       <source>A window is skipped when a semantic raster marks less than this share of its cells on either side.</source>
       <translation type="unfinished" />
     </message>
     <message>
-      <location filename="../processing/alg_match_features.py" line="99" />
+      <location filename="../processing/alg_match_features.py" line="92" />
       <source>Least marking share</source>
       <translation type="unfinished" />
     </message>
     <message>
-      <location filename="../processing/alg_match_features.py" line="103" />
+      <location filename="../processing/alg_match_features.py" line="96" />
       <source>custom_onnx: keypoint detector with input 'image' [1,C,H,W] (float, 0..1) and outputs 'keypoints' [1,N,2] (pixels), 'scores' [1,N], 'descriptors' [1,N,D].</source>
       <translation type="unfinished" />
     </message>
     <message>
-      <location filename="../processing/alg_match_features.py" line="103" />
+      <location filename="../processing/alg_match_features.py" line="96" />
       <source>Custom detector (ONNX)</source>
       <translation type="unfinished" />
     </message>
     <message>
-      <location filename="../processing/alg_match_features.py" line="107" />
+      <location filename="../processing/alg_match_features.py" line="100" />
       <source>custom_onnx: matcher with inputs 'kpts0', 'kpts1' (normalised as LightGlue does), 'desc0', 'desc1' and outputs 'matches0' [K,2] + 'mscores0' [K], or the SuperGlue form 'matches0' [1,M] + 'matching_scores0' [1,M].</source>
       <translation type="unfinished" />
     </message>
     <message>
-      <location filename="../processing/alg_match_features.py" line="107" />
+      <location filename="../processing/alg_match_features.py" line="100" />
       <source>Custom matcher (ONNX)</source>
       <translation type="unfinished" />
     </message>
     <message>
-      <location filename="../processing/alg_match_features.py" line="113" />
+      <location filename="../processing/alg_match_features.py" line="106" />
       <source>Matches</source>
       <translation type="unfinished" />
     </message>
     <message>
-      <location filename="../processing/alg_match_features.py" line="115" />
+      <location filename="../processing/alg_match_features.py" line="108" />
       <source>GeoPackage of match lines (target point → reference point) with src_x, src_y, dst_x, dst_y, score, src_class, dst_class and method.</source>
       <translation type="unfinished" />
     </message>
     <message>
-      <location filename="../processing/alg_match_features.py" line="121" />
+      <location filename="../processing/alg_match_features.py" line="114" />
       <source>Summary (JSON)</source>
       <translation type="unfinished" />
     </message>
@@ -956,360 +981,405 @@
   <context>
     <name>RegisterAlgorithm</name>
     <message>
-      <location filename="../processing/alg_register.py" line="45" />
+      <location filename="../processing/alg_register.py" line="47" />
       <source>Register point cloud to ortho (full run)</source>
       <translation>Recaler le nuage de points sur l'ortho (chaîne complète)</translation>
     </message>
     <message>
-      <location filename="../processing/alg_register.py" line="46" />
-      <source>Runs the whole chain: rasterize the point clouds' ground intensity on the ortho grid, segment road markings in both rasters, match keypoints on the semantic images, drop matches whose classes differ, RANSAC, fit the transform and assess it. Every product goes into the output folder (intensity raster, semantic rasters, marking polygons, kept and rejected matches, transform JSON, .points, report, and the registered LAZ when asked), with a run manifest of inputs, parameters, versions, model hashes and timings per stage.</source>
+      <location filename="../processing/alg_register.py" line="48" />
+      <source>Runs the whole chain: rasterize the point clouds' ground intensity on the ortho grid, segment road markings in both rasters, match keypoints on the semantic images, drop matches whose classes differ, RANSAC, fit the transform, verify it against all the markings of the overlap and assess it. A transform the verification fails (or doubts, unless accepted) ends the run with the reasons and no transform.json. Every product goes into the output folder (intensity raster, semantic rasters, marking polygons, kept and rejected matches, transform JSON, verification, .points, report, and the registered LAZ when asked), with a run manifest of inputs, parameters, versions, model hashes and timings per stage.</source>
       <translation type="unfinished" />
     </message>
     <message>
-      <location filename="../processing/alg_register.py" line="57" />
+      <location filename="../processing/alg_register.py" line="62" />
       <source>The UAV orthophoto the point cloud is registered to.</source>
       <translation type="unfinished" />
     </message>
     <message>
-      <location filename="../processing/alg_register.py" line="57" />
+      <location filename="../processing/alg_register.py" line="62" />
       <source>Orthophoto (reference)</source>
       <translation type="unfinished" />
     </message>
     <message>
-      <location filename="../processing/alg_register.py" line="59" />
+      <location filename="../processing/alg_register.py" line="64" />
       <source>One or more LAS/LAZ files of the drive, in the ortho's CRS.</source>
       <translation type="unfinished" />
     </message>
     <message>
-      <location filename="../processing/alg_register.py" line="59" />
+      <location filename="../processing/alg_register.py" line="64" />
       <source>Point clouds (LAS/LAZ)</source>
       <translation type="unfinished" />
     </message>
     <message>
-      <location filename="../processing/alg_register.py" line="62" />
+      <location filename="../processing/alg_register.py" line="67" />
+      <source>The point clouds' CRS, for files that do not carry one (or carry a wrong one).</source>
+      <translation type="unfinished" />
+    </message>
+    <message>
+      <location filename="../processing/alg_register.py" line="67" />
+      <source>Point-cloud CRS (override)</source>
+      <translation type="unfinished" />
+    </message>
+    <message>
+      <location filename="../processing/alg_register.py" line="70" />
       <source>Cell size of the intensity raster and of matching. Default: the ortho's pixel size.</source>
       <translation type="unfinished" />
     </message>
     <message>
-      <location filename="../processing/alg_register.py" line="62" />
+      <location filename="../processing/alg_register.py" line="70" />
       <source>Cell size (m)</source>
       <translation type="unfinished" />
     </message>
     <message>
-      <location filename="../processing/alg_register.py" line="65" />
+      <location filename="../processing/alg_register.py" line="73" />
       <source>Folder for every product of the run (created if missing).</source>
       <translation type="unfinished" />
     </message>
     <message>
-      <location filename="../processing/alg_register.py" line="65" />
+      <location filename="../processing/alg_register.py" line="73" />
       <source>Output folder</source>
       <translation type="unfinished" />
     </message>
     <message>
-      <location filename="../processing/alg_register.py" line="67" />
+      <location filename="../processing/alg_register.py" line="75" />
       <source>csf: cloth simulation filter; classification: class 2 of the files; none.</source>
       <translation type="unfinished" />
     </message>
     <message>
-      <location filename="../processing/alg_register.py" line="67" />
+      <location filename="../processing/alg_register.py" line="75" />
       <source>Ground selection</source>
       <translation type="unfinished" />
     </message>
     <message>
-      <location filename="../processing/alg_register.py" line="70" />
+      <location filename="../processing/alg_register.py" line="78" />
       <source>classical: training-free marking extraction; onnx: your YOLO-seg models below.</source>
       <translation type="unfinished" />
     </message>
     <message>
-      <location filename="../processing/alg_register.py" line="70" />
+      <location filename="../processing/alg_register.py" line="78" />
       <source>Segmentation</source>
       <translation type="unfinished" />
     </message>
     <message>
-      <location filename="../processing/alg_register.py" line="75" />
+      <location filename="../processing/alg_register.py" line="83" />
       <source>Ultralytics YOLOv8/YOLO11-seg ONNX export, used when segmentation is 'onnx'.</source>
       <translation type="unfinished" />
     </message>
     <message>
-      <location filename="../processing/alg_register.py" line="78" />
+      <location filename="../processing/alg_register.py" line="86" />
       <source>Maps the models' labels onto the plugin's classes.</source>
       <translation type="unfinished" />
     </message>
     <message>
-      <location filename="../processing/alg_register.py" line="78" />
+      <location filename="../processing/alg_register.py" line="86" />
       <source>Class map (JSON)</source>
       <translation type="unfinished" />
     </message>
     <message>
-      <location filename="../processing/alg_register.py" line="81" />
+      <location filename="../processing/alg_register.py" line="89" />
       <source>Keypoint detector and matcher: XFeat + LighterGlue (fast default), ALIKED + LightGlue (accurate), SIFT/RootSIFT + FLANN (classical baselines).</source>
       <translation type="unfinished" />
     </message>
     <message>
-      <location filename="../processing/alg_register.py" line="81" />
+      <location filename="../processing/alg_register.py" line="89" />
       <source>Matching method</source>
       <translation type="unfinished" />
     </message>
     <message>
-      <location filename="../processing/alg_register.py" line="85" />
+      <location filename="../processing/alg_register.py" line="93" />
       <source>semantic: the marking rasters (the paper's way); original: the rasters themselves.</source>
       <translation type="unfinished" />
     </message>
     <message>
-      <location filename="../processing/alg_register.py" line="85" />
+      <location filename="../processing/alg_register.py" line="93" />
       <source>Match on</source>
       <translation type="unfinished" />
     </message>
     <message>
-      <location filename="../processing/alg_register.py" line="87" />
-      <source>Upper bound of the point cloud's error; farther matches are wrong.</source>
+      <location filename="../processing/alg_register.py" line="95" />
+      <source>Upper bound of the point cloud's shift at the centre of its data. A rotation about that centre (below) moves far points farther: the two are combined over the area, so give each as you know it.</source>
       <translation type="unfinished" />
     </message>
     <message>
-      <location filename="../processing/alg_register.py" line="87" />
+      <location filename="../processing/alg_register.py" line="95" />
       <source>Largest expected offset (m)</source>
       <translation type="unfinished" />
     </message>
     <message>
-      <location filename="../processing/alg_register.py" line="90" />
-      <source>Rotations up to this are searched before matching.</source>
+      <location filename="../processing/alg_register.py" line="100" />
+      <source>Rotations up to this (about the centre of the point cloud's data) are searched over the whole overlap before matching.</source>
       <translation type="unfinished" />
     </message>
     <message>
-      <location filename="../processing/alg_register.py" line="90" />
+      <location filename="../processing/alg_register.py" line="100" />
       <source>Largest rotation (°)</source>
       <translation type="unfinished" />
     </message>
     <message>
-      <location filename="../processing/alg_register.py" line="94" />
+      <location filename="../processing/alg_register.py" line="105" />
       <source>Drop matches on long lines (edge, restriction, no-parking lines).</source>
       <translation type="unfinished" />
     </message>
     <message>
-      <location filename="../processing/alg_register.py" line="94" />
+      <location filename="../processing/alg_register.py" line="105" />
       <source>Drop poor-anchor classes</source>
       <translation type="unfinished" />
     </message>
     <message>
-      <location filename="../processing/alg_register.py" line="97" />
+      <location filename="../processing/alg_register.py" line="108" />
       <source>auto (default; see semreg:estimatetransform): the affine when the matches determine its shear and second scale, else the similarity. Or affine (6 parameters), similarity (4) or translation (2).</source>
       <translation type="unfinished" />
     </message>
     <message>
-      <location filename="../processing/alg_register.py" line="97" />
+      <location filename="../processing/alg_register.py" line="108" />
       <source>Transform model</source>
       <translation type="unfinished" />
     </message>
     <message>
-      <location filename="../processing/alg_register.py" line="102" />
+      <location filename="../processing/alg_register.py" line="113" />
+      <source>Largest residual of a kept match. Default: five cells.</source>
+      <translation type="unfinished" />
+    </message>
+    <message>
+      <location filename="../processing/alg_register.py" line="113" />
+      <source>RANSAC threshold (m)</source>
+      <translation type="unfinished" />
+    </message>
+    <message>
+      <location filename="../processing/alg_register.py" line="116" />
+      <source>Keep a transform the verification doubts (e.g. markings that repeat, or matches on a single marking), after checking it yourself. A failed one is never kept.</source>
+      <translation type="unfinished" />
+    </message>
+    <message>
+      <location filename="../processing/alg_register.py" line="116" />
+      <source>Accept a doubtful transform</source>
+      <translation type="unfinished" />
+    </message>
+    <message>
+      <location filename="../processing/alg_register.py" line="120" />
       <source>Control/check points to assess the result on (else the kept matches are used).</source>
       <translation type="unfinished" />
     </message>
     <message>
-      <location filename="../processing/alg_register.py" line="102" />
+      <location filename="../processing/alg_register.py" line="120" />
       <source>Control points</source>
       <translation type="unfinished" />
     </message>
     <message>
-      <location filename="../processing/alg_register.py" line="106" />
+      <location filename="../processing/alg_register.py" line="124" />
       <source>Also write registered copies of the point clouds into &lt;folder&gt;/registered.</source>
       <translation type="unfinished" />
     </message>
     <message>
-      <location filename="../processing/alg_register.py" line="106" />
+      <location filename="../processing/alg_register.py" line="124" />
       <source>Write registered LAZ</source>
+      <translation type="unfinished" />
+    </message>
+    <message>
+      <location filename="../processing/alg_register.py" line="132" />
+      <source>Verification verdict</source>
       <translation type="unfinished" />
     </message>
   </context>
   <context>
     <name>RegistrationDock</name>
     <message>
-      <location filename="../ui/dock.py" line="107" />
+      <location filename="../ui/dock.py" line="108" />
       <source>Python packages</source>
       <translation>Paquets Python</translation>
     </message>
     <message>
-      <location filename="../ui/dock.py" line="113" />
+      <location filename="../ui/dock.py" line="114" />
       <source>Install packages…</source>
       <translation>Installer les paquets…</translation>
     </message>
     <message>
-      <location filename="../ui/dock.py" line="127" />
+      <location filename="../ui/dock.py" line="128" />
       <source>Inputs</source>
       <translation>Entrées</translation>
     </message>
     <message>
-      <location filename="../ui/dock.py" line="132" />
+      <location filename="../ui/dock.py" line="133" />
       <source>The UAV orthophoto (reference).</source>
       <translation>L'orthophoto de drone (référence).</translation>
     </message>
     <message>
-      <location filename="../ui/dock.py" line="133" />
+      <location filename="../ui/dock.py" line="134" />
       <source>Orthophoto</source>
       <translation>Orthophoto</translation>
     </message>
     <message>
-      <location filename="../ui/dock.py" line="137" />
+      <location filename="../ui/dock.py" line="138" />
       <source>Point-cloud files of the drive</source>
       <translation>Fichiers du nuage de points du parcours</translation>
     </message>
     <message>
-      <location filename="../ui/dock.py" line="139" />
+      <location filename="../ui/dock.py" line="140" />
       <source>Point cloud files</source>
       <translation>Fichiers du nuage de points</translation>
     </message>
     <message>
-      <location filename="../ui/dock.py" line="143" />
+      <location filename="../ui/dock.py" line="144" />
       <source>Used when no file is chosen above: the layer's LAS/LAZ file.</source>
       <translation>Utilisée si aucun fichier n'est choisi ci-dessus : le fichier LAS/LAZ de la couche.</translation>
     </message>
     <message>
-      <location filename="../ui/dock.py" line="144" />
+      <location filename="../ui/dock.py" line="145" />
       <source>… or layer</source>
       <translation>… ou couche</translation>
     </message>
     <message>
-      <location filename="../ui/dock.py" line="150" />
+      <location filename="../ui/dock.py" line="151" />
       <source>Control points</source>
       <translation>Points d'appui</translation>
     </message>
     <message>
-      <location filename="../ui/dock.py" line="154" />
+      <location filename="../ui/dock.py" line="155" />
       <source>Method</source>
       <translation>Méthode</translation>
     </message>
     <message>
-      <location filename="../ui/dock.py" line="160" />
+      <location filename="../ui/dock.py" line="161" />
       <source>Preset</source>
       <translation>Préréglage</translation>
     </message>
     <message>
-      <location filename="../ui/dock.py" line="166" />
+      <location filename="../ui/dock.py" line="167" />
       <source>ortho's pixel size</source>
       <translation>pixel de l'ortho</translation>
     </message>
     <message>
-      <location filename="../ui/dock.py" line="168" />
+      <location filename="../ui/dock.py" line="169" />
       <source>Cell size</source>
       <translation>Taille de cellule</translation>
     </message>
     <message>
-      <location filename="../ui/dock.py" line="171" />
+      <location filename="../ui/dock.py" line="172" />
       <source>Folder for the run's products</source>
       <translation>Dossier des produits du calcul</translation>
     </message>
     <message>
-      <location filename="../ui/dock.py" line="173" />
+      <location filename="../ui/dock.py" line="174" />
       <source>Output folder</source>
       <translation>Dossier de sortie</translation>
     </message>
     <message>
-      <location filename="../ui/dock.py" line="178" />
+      <location filename="../ui/dock.py" line="179" />
       <source>Advanced</source>
       <translation>Avancé</translation>
     </message>
     <message>
-      <location filename="../ui/dock.py" line="186" />
+      <location filename="../ui/dock.py" line="187" />
       <source>Largest offset</source>
       <translation>Décalage maximal</translation>
     </message>
     <message>
-      <location filename="../ui/dock.py" line="192" />
+      <location filename="../ui/dock.py" line="193" />
       <source>Largest rotation</source>
       <translation>Rotation maximale</translation>
     </message>
     <message>
-      <location filename="../ui/dock.py" line="196" />
+      <location filename="../ui/dock.py" line="197" />
       <source>Transform model</source>
       <translation>Modèle de transformation</translation>
     </message>
     <message>
-      <location filename="../ui/dock.py" line="200" />
+      <location filename="../ui/dock.py" line="201" />
       <source>Ground selection</source>
       <translation>Sélection du sol</translation>
     </message>
     <message>
-      <location filename="../ui/dock.py" line="201" />
+      <location filename="../ui/dock.py" line="202" />
       <source>Drop matches on long lines (poor anchors)</source>
       <translation>Écarter les appariements sur les lignes longues (mauvais ancrages)</translation>
     </message>
     <message>
-      <location filename="../ui/dock.py" line="203" />
+      <location filename="../ui/dock.py" line="204" />
+      <source>Accept a transform the verification doubts</source>
+      <translation type="unfinished" />
+    </message>
+    <message>
+      <location filename="../ui/dock.py" line="205" />
+      <source>Off: a doubtful verdict (markings that repeat, matches on one marking, a prior too tight) stops the run with its reasons. Turn on only after checking the result yourself. A failed verdict is never accepted.</source>
+      <translation type="unfinished" />
+    </message>
+    <message>
+      <location filename="../ui/dock.py" line="210" />
       <source>Full run also writes the registered LAZ</source>
       <translation>La chaîne complète écrit aussi le LAZ recalé</translation>
     </message>
     <message>
-      <location filename="../ui/dock.py" line="208" />
+      <location filename="../ui/dock.py" line="215" />
       <source>Run</source>
       <translation>Exécution</translation>
     </message>
     <message>
-      <location filename="../ui/dock.py" line="217" />
+      <location filename="../ui/dock.py" line="224" />
       <source>Run all stages</source>
       <translation>Exécuter toutes les étapes</translation>
     </message>
     <message>
-      <location filename="../ui/dock.py" line="218" />
+      <location filename="../ui/dock.py" line="225" />
       <source>semreg:register: every stage in one background run.</source>
       <translation>semreg:register : toutes les étapes en un calcul d'arrière-plan.</translation>
     </message>
     <message>
-      <location filename="../ui/dock.py" line="226" />
+      <location filename="../ui/dock.py" line="233" />
       <source>Cancel</source>
       <translation>Annuler</translation>
     </message>
     <message>
-      <location filename="../ui/dock.py" line="231" />
+      <location filename="../ui/dock.py" line="238" />
       <source>Ready.</source>
       <translation>Prêt.</translation>
     </message>
     <message>
-      <location filename="../ui/dock.py" line="237" />
+      <location filename="../ui/dock.py" line="244" />
       <source>Result</source>
       <translation>Résultat</translation>
     </message>
     <message>
-      <location filename="../ui/dock.py" line="243" />
+      <location filename="../ui/dock.py" line="250" />
       <source>Apply to point cloud</source>
       <translation>Appliquer au nuage de points</translation>
     </message>
     <message>
-      <location filename="../ui/dock.py" line="248" />
+      <location filename="../ui/dock.py" line="255" />
       <source>Open report</source>
       <translation>Ouvrir le rapport</translation>
     </message>
     <message>
-      <location filename="../ui/dock.py" line="335" />
+      <location filename="../ui/dock.py" line="343" />
       <source>Cancelling …</source>
       <translation>Annulation …</translation>
     </message>
     <message>
-      <location filename="../ui/dock.py" line="352" />
+      <location filename="../ui/dock.py" line="360" />
       <source>{step} …</source>
       <translation>{step} …</translation>
     </message>
     <message>
-      <location filename="../ui/dock.py" line="365" />
+      <location filename="../ui/dock.py" line="373" />
       <source>{step}: {stage}</source>
       <translation>{step} : {stage}</translation>
     </message>
     <message>
-      <location filename="../ui/dock.py" line="380" />
+      <location filename="../ui/dock.py" line="388" />
       <source>Done.</source>
       <translation>Terminé.</translation>
     </message>
     <message>
-      <location filename="../ui/dock.py" line="386" />
+      <location filename="../ui/dock.py" line="394" />
       <source>Cancelled; no partial output was kept.</source>
       <translation>Annulé ; aucune sortie partielle n'a été gardée.</translation>
     </message>
     <message>
-      <location filename="../ui/dock.py" line="416" />
+      <location filename="../ui/dock.py" line="419" />
       <source> — outdated: an earlier stage ran again since; run this one again</source>
       <translation> — périmé : une étape antérieure a été refaite depuis ; relancez celle-ci</translation>
     </message>
     <message>
-      <location filename="../ui/dock.py" line="450" />
+      <location filename="../ui/dock.py" line="453" />
       <source>no web browser could be started; open the report yourself: {path}</source>
       <translation>aucun navigateur n'a pu être lancé ; ouvrez le rapport vous-même : {path}</translation>
     </message>
@@ -1464,27 +1534,27 @@
       <translation>Apparier les points caractéristiques</translation>
     </message>
     <message>
-      <location filename="../ui/stages.py" line="258" />
+      <location filename="../ui/stages.py" line="259" />
       <source>Filter matches</source>
       <translation>Filtrer les appariements</translation>
     </message>
     <message>
-      <location filename="../ui/stages.py" line="268" />
+      <location filename="../ui/stages.py" line="271" />
       <source>Estimate transform</source>
       <translation>Estimer la transformation</translation>
     </message>
     <message>
-      <location filename="../ui/stages.py" line="276" />
+      <location filename="../ui/stages.py" line="279" />
       <source>Assess accuracy</source>
       <translation>Évaluer la précision</translation>
     </message>
     <message>
-      <location filename="../ui/stages.py" line="293" />
+      <location filename="../ui/stages.py" line="296" />
       <source>Register (all stages)</source>
       <translation>Recalage (toutes les étapes)</translation>
     </message>
     <message>
-      <location filename="../ui/stages.py" line="300" />
+      <location filename="../ui/stages.py" line="303" />
       <source>Apply transform to the point cloud</source>
       <translation>Application de la transformation au nuage de points</translation>
     </message>
@@ -1635,7 +1705,7 @@
       <translation>Données</translation>
     </message>
     <message>
-      <location filename="../processing/base.py" line="30" />
+      <location filename="../processing/base.py" line="53" />
       <source>Pipeline</source>
       <translation>Chaîne de traitement</translation>
     </message>
@@ -1719,162 +1789,212 @@
   <context>
     <name>SyntheticSceneAlgorithm</name>
     <message>
-      <location filename="../processing/alg_synthetic_scene.py" line="14" />
+      <location filename="../processing/alg_synthetic_scene.py" line="16" />
       <source>Synthetic road scene (demo data)</source>
       <translation>Scène routière synthétique (données de démonstration)</translation>
     </message>
     <message>
-      <location filename="../processing/alg_synthetic_scene.py" line="16" />
-      <source>Writes a synthetic street scene with known truth into a folder: a UAV RGB orthophoto (GeoTIFF), an MLS point cloud (LAZ 1.4) misaligned by a known affine, the marking polygons with their class, the truth transform JSON, and control points (GeoPackage and QGIS Georeferencer .points). The same seed gives the same scene. Use it to try the pipeline, or to measure it against the truth.</source>
+      <location filename="../processing/alg_synthetic_scene.py" line="18" />
+      <source>Writes a synthetic street scene with known truth into a folder: a UAV RGB orthophoto (GeoTIFF), an MLS point cloud (LAZ 1.4) misaligned by a known affine, the marking polygons with their class, the truth transform JSON, and control points (GeoPackage and QGIS Georeferencer .points). The same seed gives the same scene. Use it to try the pipeline, or to measure it against the truth. With 'Randomize' the seed also draws the layout, the marking standard, the surface, the occluders, both sensors' character and an affine misalignment from the ranges real roads span (README, Synthetic scenes).</source>
       <translation type="unfinished" />
     </message>
     <message>
-      <location filename="../processing/alg_synthetic_scene.py" line="25" />
+      <location filename="../processing/alg_synthetic_scene.py" line="31" />
       <source>Random seed: the same seed gives the same scene and the same misalignment.</source>
       <translation type="unfinished" />
     </message>
     <message>
-      <location filename="../processing/alg_synthetic_scene.py" line="25" />
+      <location filename="../processing/alg_synthetic_scene.py" line="31" />
       <source>Seed</source>
       <translation type="unfinished" />
     </message>
     <message>
-      <location filename="../processing/alg_synthetic_scene.py" line="27" />
+      <location filename="../processing/alg_synthetic_scene.py" line="33" />
+      <source>Off: the demo's one style (Taiwanese markings, a four-way junction). On: the seed draws the layout (unless one is chosen), the marking standard, worn paint, surface, occluders, sensor character and x/y scales and shear of the misalignment.</source>
+      <translation type="unfinished" />
+    </message>
+    <message>
+      <location filename="../processing/alg_synthetic_scene.py" line="33" />
+      <source>Randomize the world</source>
+      <translation type="unfinished" />
+    </message>
+    <message>
+      <location filename="../processing/alg_synthetic_scene.py" line="37" />
+      <source>Kind of road: 'random' lets the seed choose (with Randomize off, 'random' keeps the demo's four-way junction unless another layout is chosen).</source>
+      <translation type="unfinished" />
+    </message>
+    <message>
+      <location filename="../processing/alg_synthetic_scene.py" line="37" />
+      <source>Layout</source>
+      <translation type="unfinished" />
+    </message>
+    <message>
+      <location filename="../processing/alg_synthetic_scene.py" line="41" />
+      <source>Metres across the main road (the scene is LENGTH × WIDTH); 40 with LENGTH 40 makes a 40 × 40 m junction.</source>
+      <translation type="unfinished" />
+    </message>
+    <message>
+      <location filename="../processing/alg_synthetic_scene.py" line="41" />
+      <source>Scene width across the road (m)</source>
+      <translation type="unfinished" />
+    </message>
+    <message>
+      <location filename="../processing/alg_synthetic_scene.py" line="45" />
       <source>Length of the main road. An intersection comes every 150 m (at least one). 80 m makes a demo scene; several hundred metres a benchmark corridor.</source>
       <translation type="unfinished" />
     </message>
     <message>
-      <location filename="../processing/alg_synthetic_scene.py" line="27" />
+      <location filename="../processing/alg_synthetic_scene.py" line="45" />
       <source>Road length (m)</source>
       <translation type="unfinished" />
     </message>
     <message>
-      <location filename="../processing/alg_synthetic_scene.py" line="31" />
+      <location filename="../processing/alg_synthetic_scene.py" line="49" />
       <source>Ground sampling distance of the orthophoto, in metres.</source>
       <translation type="unfinished" />
     </message>
     <message>
-      <location filename="../processing/alg_synthetic_scene.py" line="31" />
+      <location filename="../processing/alg_synthetic_scene.py" line="49" />
       <source>Ortho cell size (m)</source>
       <translation type="unfinished" />
     </message>
     <message>
-      <location filename="../processing/alg_synthetic_scene.py" line="35" />
+      <location filename="../processing/alg_synthetic_scene.py" line="53" />
       <source>Projected CRS of all outputs (metres). Default TWD97 / TM2 (EPSG:3826).</source>
       <translation type="unfinished" />
     </message>
     <message>
-      <location filename="../processing/alg_synthetic_scene.py" line="35" />
+      <location filename="../processing/alg_synthetic_scene.py" line="53" />
       <source>CRS</source>
       <translation type="unfinished" />
     </message>
     <message>
-      <location filename="../processing/alg_synthetic_scene.py" line="37" />
+      <location filename="../processing/alg_synthetic_scene.py" line="55" />
       <source>Ground point density 1–3 m beside the survey vehicle; it falls with range.</source>
       <translation type="unfinished" />
     </message>
     <message>
-      <location filename="../processing/alg_synthetic_scene.py" line="37" />
+      <location filename="../processing/alg_synthetic_scene.py" line="55" />
       <source>Point density beside the vehicle (pts/m²)</source>
       <translation type="unfinished" />
     </message>
     <message>
-      <location filename="../processing/alg_synthetic_scene.py" line="41" />
+      <location filename="../processing/alg_synthetic_scene.py" line="59" />
       <source>Largest horizontal shift of the point cloud (the POS error). The drawn shift lies between half of it and all of it.</source>
       <translation type="unfinished" />
     </message>
     <message>
-      <location filename="../processing/alg_synthetic_scene.py" line="41" />
+      <location filename="../processing/alg_synthetic_scene.py" line="59" />
       <source>Maximum shift (m)</source>
       <translation type="unfinished" />
     </message>
     <message>
-      <location filename="../processing/alg_synthetic_scene.py" line="45" />
+      <location filename="../processing/alg_synthetic_scene.py" line="63" />
       <source>Largest rotation of the point cloud about the scene centre, in degrees.</source>
       <translation type="unfinished" />
     </message>
     <message>
-      <location filename="../processing/alg_synthetic_scene.py" line="45" />
+      <location filename="../processing/alg_synthetic_scene.py" line="63" />
       <source>Maximum rotation (°)</source>
       <translation type="unfinished" />
     </message>
     <message>
-      <location filename="../processing/alg_synthetic_scene.py" line="49" />
+      <location filename="../processing/alg_synthetic_scene.py" line="67" />
       <source>Largest scale error, in parts per million (3000 = 3 per mille).</source>
       <translation type="unfinished" />
     </message>
     <message>
-      <location filename="../processing/alg_synthetic_scene.py" line="49" />
+      <location filename="../processing/alg_synthetic_scene.py" line="67" />
       <source>Maximum scale error (ppm)</source>
       <translation type="unfinished" />
     </message>
     <message>
-      <location filename="../processing/alg_synthetic_scene.py" line="53" />
+      <location filename="../processing/alg_synthetic_scene.py" line="71" />
+      <source>Largest difference between the x and y scales of the misalignment, in ppm. Empty: 0, or 2000 with Randomize on.</source>
+      <translation type="unfinished" />
+    </message>
+    <message>
+      <location filename="../processing/alg_synthetic_scene.py" line="71" />
+      <source>Maximum x/y scale difference (ppm)</source>
+      <translation type="unfinished" />
+    </message>
+    <message>
+      <location filename="../processing/alg_synthetic_scene.py" line="76" />
+      <source>Largest shear k of the misalignment A = R·[[sx, k], [0, sy]]. Empty: 0, or 0.002 with Randomize on.</source>
+      <translation type="unfinished" />
+    </message>
+    <message>
+      <location filename="../processing/alg_synthetic_scene.py" line="76" />
+      <source>Maximum shear</source>
+      <translation type="unfinished" />
+    </message>
+    <message>
+      <location filename="../processing/alg_synthetic_scene.py" line="80" />
       <source>Slow drift added along the trajectory (east component, metres per 100 m driven); the truth transform then holds only on average.</source>
       <translation type="unfinished" />
     </message>
     <message>
-      <location filename="../processing/alg_synthetic_scene.py" line="53" />
+      <location filename="../processing/alg_synthetic_scene.py" line="80" />
       <source>Drift east per 100 m (m)</source>
       <translation type="unfinished" />
     </message>
     <message>
-      <location filename="../processing/alg_synthetic_scene.py" line="57" />
+      <location filename="../processing/alg_synthetic_scene.py" line="84" />
       <source>North component of the drift, metres per 100 m driven.</source>
       <translation type="unfinished" />
     </message>
     <message>
-      <location filename="../processing/alg_synthetic_scene.py" line="57" />
+      <location filename="../processing/alg_synthetic_scene.py" line="84" />
       <source>Drift north per 100 m (m)</source>
       <translation type="unfinished" />
     </message>
     <message>
-      <location filename="../processing/alg_synthetic_scene.py" line="60" />
+      <location filename="../processing/alg_synthetic_scene.py" line="87" />
       <source>Number of marking corners written as control points; every third is a check point.</source>
       <translation type="unfinished" />
     </message>
     <message>
-      <location filename="../processing/alg_synthetic_scene.py" line="60" />
+      <location filename="../processing/alg_synthetic_scene.py" line="87" />
       <source>Control points</source>
       <translation type="unfinished" />
     </message>
     <message>
-      <location filename="../processing/alg_synthetic_scene.py" line="63" />
+      <location filename="../processing/alg_synthetic_scene.py" line="90" />
       <source>Standard deviation of the noise on each control point's two ends, per axis.</source>
       <translation type="unfinished" />
     </message>
     <message>
-      <location filename="../processing/alg_synthetic_scene.py" line="63" />
+      <location filename="../processing/alg_synthetic_scene.py" line="90" />
       <source>Picking noise (m)</source>
       <translation type="unfinished" />
     </message>
     <message>
-      <location filename="../processing/alg_synthetic_scene.py" line="68" />
+      <location filename="../processing/alg_synthetic_scene.py" line="95" />
       <source>Map X of the scene's lower-left corner, in the chosen CRS.</source>
       <translation type="unfinished" />
     </message>
     <message>
-      <location filename="../processing/alg_synthetic_scene.py" line="68" />
+      <location filename="../processing/alg_synthetic_scene.py" line="95" />
       <source>Scene origin X</source>
       <translation type="unfinished" />
     </message>
     <message>
-      <location filename="../processing/alg_synthetic_scene.py" line="71" />
+      <location filename="../processing/alg_synthetic_scene.py" line="98" />
       <source>Map Y of the scene's lower-left corner, in the chosen CRS.</source>
       <translation type="unfinished" />
     </message>
     <message>
-      <location filename="../processing/alg_synthetic_scene.py" line="71" />
+      <location filename="../processing/alg_synthetic_scene.py" line="98" />
       <source>Scene origin Y</source>
       <translation type="unfinished" />
     </message>
     <message>
-      <location filename="../processing/alg_synthetic_scene.py" line="74" />
+      <location filename="../processing/alg_synthetic_scene.py" line="101" />
       <source>Folder that receives the scene's files (created if missing).</source>
       <translation type="unfinished" />
     </message>
     <message>
-      <location filename="../processing/alg_synthetic_scene.py" line="74" />
+      <location filename="../processing/alg_synthetic_scene.py" line="101" />
       <source>Output folder</source>
       <translation type="unfinished" />
     </message>

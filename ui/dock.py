@@ -186,7 +186,7 @@ class RegistrationDock(QgsDockWidget):
         self.max_offset.setSuffix(" m")
         form.addRow(tr("Largest offset"), self.max_offset)
         self.max_rotation = QgsDoubleSpinBox()
-        self.max_rotation.setRange(0.0, 180.0)
+        self.max_rotation.setRange(0.0, 90.0)
         self.max_rotation.setValue(30.0)
         self.max_rotation.setClearValue(30.0)
         self.max_rotation.setSuffix(" °")
@@ -201,6 +201,12 @@ class RegistrationDock(QgsDockWidget):
         form.addRow(tr("Ground selection"), self.ground)
         self.drop_poor = QCheckBox(tr("Drop matches on long lines (poor anchors)"))
         form.addRow(self.drop_poor)
+        self.accept_doubtful = QCheckBox(tr("Accept a transform the verification doubts"))
+        self.accept_doubtful.setToolTip(tr(
+            "Off: a doubtful verdict (markings that repeat, matches on one marking, a prior "
+            "too tight) stops the run with its reasons. Turn on only after checking the "
+            "result yourself. A failed verdict is never accepted."))
+        form.addRow(self.accept_doubtful)
         self.write_registered = QCheckBox(tr("Full run also writes the registered LAZ"))
         form.addRow(self.write_registered)
         return group
@@ -268,6 +274,7 @@ class RegistrationDock(QgsDockWidget):
                 "max_rotation": self.max_rotation.value(),
                 "model": self.transform_model.currentData(), "ground": self.ground.currentData(),
                 "drop_poor": self.drop_poor.isChecked(),
+                "accept_doubtful": self.accept_doubtful.isChecked(),
                 "write_registered": self.write_registered.isChecked()}
 
     def save_settings(self):

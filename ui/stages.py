@@ -253,6 +253,7 @@ def _match(p, f):
 def _filter(p, f):
     alg = ALGORITHMS["filter"]
     params = {"INPUT": f["matches"], "DROP_POOR": p["drop_poor"], "MAX_OFFSET": p["max_offset"],
+              "MAX_ROTATION": p["max_rotation"],
               "THRESHOLD": 5 * cell_size(p), "MODEL": enum_index(alg, "MODEL", p["model"]),
               "KEPT": f["kept"], "REJECTED": f["rejected"]}
     return [Step(alg, params, tr("Filter matches"),
@@ -264,6 +265,8 @@ def _estimate(p, f):
     params = {"INPUT": f["kept"], "MODEL": enum_index(alg, "MODEL", p["model"]),
               "REFERENCE_SEMANTIC": f["ortho_semantic"],
               "TARGET_SEMANTIC": f["intensity_semantic"], "TARGET": f["intensity"],
+              "MAX_OFFSET": p["max_offset"], "MAX_ROTATION": p["max_rotation"],
+              "ACCEPT_DOUBTFUL": p["accept_doubtful"],
               "TRANSFORM": f["transform"], "RESIDUALS": f["residuals"], "POINTS": f["points"]}
     return [Step(alg, params, tr("Estimate transform"),
                  layer_specs(p["output_folder"], ["residuals"]))]
@@ -285,7 +288,7 @@ def _register(p, f):
               "METHOD": enum_index(alg, "METHOD", method(p)), "MAX_OFFSET": p["max_offset"],
               "MAX_ROTATION": p["max_rotation"], "DROP_POOR": p["drop_poor"],
               "MODEL": enum_index(alg, "MODEL", p["model"]),
-              "WRITE_REGISTERED": p["write_registered"]}
+              "ACCEPT_DOUBTFUL": p["accept_doubtful"], "WRITE_REGISTERED": p["write_registered"]}
     if p["cell_size"]:
         params["CELL_SIZE"] = p["cell_size"]
     if p["control_points"]:
