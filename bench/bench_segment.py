@@ -1,22 +1,27 @@
-"""Benchmark of stage 2 (segment): per-class IoU of the classical method on synthetic scenes,
-background false positives, time per megapixel of both methods, and a 10 000 × 10 000 px run
-with its peak memory.
+"""Benchmark of stage 2 (segment): per-class IoU of the classical method on synthetic scenes at
+several cell sizes, tuning and held-out seeds apart, background false positives, time per
+megapixel of both methods, and a 10 000 × 10 000 px run with its peak memory.
 
-    .venv/bin/python bench/bench_segment.py [--seeds 0,1,2,3,4] [--cache DIR] [--big 10000]
+    .venv/bin/python bench/bench_segment.py [--seeds 0,1,2,3,4] [--held-out 100,101,102]
+        [--cells 0.02,0.05,0.10] [--cache DIR] [--big 10000] [--no-timing] [--json FILE]
 
-Scenes: SceneParams(seed, length=80, cell=0.02, density=1500), cached under --cache; the
-intensity raster is the scene's point cloud through rasterize_pointcloud on the ortho's grid.
+Scenes: SceneParams(seed, length=80, cell=CELL, density=1500) for each cell size (the ortho's
+GSD; the intensity raster is the scene's point cloud through rasterize_pointcloud on the
+ortho's grid, with its default 3 px maximum filter), cached under --cache. The rules are tuned
+on --seeds only; --held-out seeds are never looked at while tuning and are reported apart.
 IoU is counted on the ground each sensor sees: in the ortho, off roofs, cars, tree crowns and
 poles (synthetic.ortho.covered_area); in the intensity raster, on cells with data; the truth
-polygons are moved into point-cloud coordinates by the scene's misalignment. Intersections and
-unions are summed over the seeds. A false positive is a marking pixel (anywhere the raster has
-data, roofs and cars included) where the truth has none; its share is taken of the visible
-truth marking area and split by where it falls: within EDGE_BAND of a truth marking (an
-outline drawn a pixel or two fat, which the IoU counts already), or on cars, shadow edges,
-kerbs and elsewhere (the background false positives proper). The big raster is a VRT
-mosaic of one scene's ortho; each big run is a fresh subprocess reporting its own peak RSS.
-The onnx timing uses the YOLO11n-seg test model (tests/data/yolo11n_seg.onnx, a real
-network with our 13 class names, so no class map), on 2 onnxruntime threads.
+polygons are moved into point-cloud coordinates by the scene's misalignment. Per class and
+sensor: the median and 10th percentile of the per-scene IoU over the scenes holding at least
+MIN_TRUTH m² of it, and the IoU of the sums over all scenes ("pooled"). A false positive is a
+marking pixel (anywhere the raster has data, roofs and cars included) where the truth has
+none; its share is taken of the visible truth marking area and split by where it falls:
+within EDGE_BAND (or EDGE_PIXELS cells) of a truth marking (an outline drawn a pixel or two
+fat, which the IoU counts already), or on cars, shadow edges, kerbs and elsewhere (the
+background false positives proper). The big raster is a VRT mosaic of one scene's ortho;
+each big run is a fresh subprocess reporting its own peak RSS. The onnx timing uses the
+YOLO11n-seg test model (tests/data/yolo11n_seg.onnx, a real network with our 13 class names,
+so no class map), on 2 onnxruntime threads.
 """
 import argparse
 import json
@@ -32,60 +37,81 @@ import numpy as np
 CACHE = "/tmp/semreg-bench-segment"
 HERE = os.path.dirname(os.path.abspath(__file__))
 MODEL = os.path.join(HERE, "..", "tests", "data", "yolo11n_seg.onnx")
-GOALS = {"pedestrian_crossing": 0.8, "straight_arrow": 0.8, "straight_left_arrow": 0.8,
-         "straight_right_arrow": 0.8, "left_right_arrow": 0.8, "stop_line": 0.8,
-         "dashed_lane": 0.6}
+GOALS = {"pedestrian_crossing": (0.8, 0.6), "straight_arrow": (0.8, 0.6),
+         "straight_left_arrow": (0.8, 0.6), "straight_right_arrow": (0.8, 0.6),
+         "left_right_arrow": (0.8, 0.6), "stop_line": (0.8, 0.6), "dashed_lane": (0.6, None)}
 FP_GOAL = 0.05
-MIN_TRUTH = 0.5            # m² of visible truth per seed below which a class's IoU is noise
+MIN_TRUTH = 0.5            # m² of visible truth in a scene below which its IoU is noise
 KERB_BAND = 0.3            # m either side of the carriageway's edge
 EDGE_BAND = 0.06           # m: false positives this close to a truth marking are its outline
+EDGE_PIXELS = 1.5          # … or this many cells, at coarse cells
+SENSORS = ("ortho", "intensity")
 
 
 def main():
     args = _args()
     os.makedirs(args.cache, exist_ok=True)
-    totals = {}
+    report = {}
     timing = {}
-    for seed in args.seeds:
-        folder = _scene(seed, args.cache)
-        for sensor in ("ortho", "intensity"):
-            stats, seconds, mp = _evaluate(folder, sensor)
-            total = totals.setdefault(sensor, {"seeds": []})
-            total["seeds"].append(seed)
-            total["cell_area"] = stats.pop("cell_area")
-            _add(total, stats)
-            timing.setdefault(("classical", sensor), []).append(seconds / mp)
-        timing.setdefault(("onnx", "ortho"), []).append(_onnx_time(folder))
-    _print_iou(totals, len(args.seeds))
-    _print_fp(totals)
-    print("\ntime per megapixel (s/MP, mean over seeds, 2 cores)")
-    for (method, sensor), values in sorted(timing.items()):
-        print(f"  {method:9s} {sensor:9s} {np.mean(values):6.3f}")
+    for cell in args.cells:
+        for split, seeds in (("tuning", args.seeds), ("held-out", args.held_out)):
+            if not seeds:
+                continue
+            runs = {sensor: [] for sensor in SENSORS}
+            for seed in seeds:
+                folder = _scene(seed, cell, args.cache)
+                for sensor in SENSORS:
+                    stats, seconds, mp = _evaluate(folder, sensor)
+                    runs[sensor].append(stats)
+                    timing.setdefault(("classical", sensor), []).append(seconds / mp)
+                if args.timing and cell == args.cells[0] and split == "tuning":
+                    timing.setdefault(("onnx", "ortho"), []).append(_onnx_time(folder))
+            summary = {sensor: _summary(r) for sensor, r in runs.items()}
+            report[f"{cell:g} m {split}"] = {"seeds": seeds, **summary}
+            _print_iou(summary, cell, split, seeds)
+            _print_fp(summary)
+    if args.json:
+        with open(args.json, "w") as f:
+            json.dump(report, f, indent=1)
+    if args.timing:
+        print("\ntime per megapixel (s/MP, mean over scenes, 2 cores)")
+        for (method, sensor), values in sorted(timing.items()):
+            print(f"  {method:9s} {sensor:9s} {np.mean(values):6.3f}")
     if args.big:
-        _print_big(_scene(args.seeds[0], args.cache), args)
+        _print_big(_scene(args.seeds[0], args.cells[0], args.cache), args)
 
 
 def _args():
+    def ints(s):
+        return [int(v) for v in s.split(",") if v]
+
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    parser.add_argument("--seeds", default="0,1,2,3,4",
-                        type=lambda s: [int(v) for v in s.split(",")])
+    parser.add_argument("--seeds", default="0,1,2,3,4", type=ints,
+                        help="tuning seeds")
+    parser.add_argument("--held-out", default="100,101,102,103,104", type=ints,
+                        help="seeds never tuned on, reported apart ('' for none)")
+    parser.add_argument("--cells", default="0.02,0.05,0.10",
+                        type=lambda s: [float(v) for v in s.split(",")])
     parser.add_argument("--cache", default=CACHE, help="folder for scenes and outputs")
     parser.add_argument("--big", type=int, default=10000,
                         help="edge of the big run in pixels (0: skip it)")
+    parser.add_argument("--no-timing", dest="timing", action="store_false",
+                        help="skip the onnx timing and the time table")
+    parser.add_argument("--json", help="write the figures to this JSON file")
     return parser.parse_args()
 
 
 # ---------------------------------------------------------------- inputs
 
-def _scene(seed, cache):
+def _scene(seed, cell, cache):
     """A cached scene folder with ortho.tif, intensity.tif and the truth."""
     from semantic_registration.core.rasterize import rasterize_pointcloud
     from semantic_registration.core.synthetic.scene import SceneParams, generate_scene
 
-    folder = os.path.join(cache, f"scene_{seed}")
+    folder = os.path.join(cache, f"scene_{seed}_{round(cell * 1000)}mm")
     intensity = os.path.join(folder, "intensity.tif")
     if not os.path.exists(intensity):
-        paths = generate_scene(folder, SceneParams(seed=seed, length=80, cell=0.02,
+        paths = generate_scene(folder, SceneParams(seed=seed, length=80, cell=cell,
                                                    density=1500))
         rasterize_pointcloud([paths["pointcloud"]], intensity, reference=paths["ortho"])
     return folder
@@ -142,8 +168,10 @@ def _evaluate(folder, sensor):
         stats["truth"][c] += t.sum()
     fp = (pred > 0) & (truth == 0) & valid
     edge = cv2.distanceTransform((truth == 0).astype(np.uint8), cv2.DIST_L2, 3) * grid.dx
-    stats["fp"] = {"marking edges": float((fp & (edge <= EDGE_BAND)).sum()),
-                   **_fp_by_place(fp & (edge > EDGE_BAND), grid, layout, scene, sensor)}
+    # a pixel fat is a pixel fat, whatever the cell
+    band = max(EDGE_BAND, EDGE_PIXELS * grid.dx)
+    stats["fp"] = {"marking edges": float((fp & (edge <= band)).sum()),
+                   **_fp_by_place(fp & (edge > band), grid, layout, scene, sensor)}
     stats["marking"] = float(((truth > 0) & seen).sum())
     stats["cell_area"] = grid.dx * grid.dy
     return stats, seconds, grid.width * grid.height / 1e6
@@ -176,14 +204,31 @@ def _fp_by_place(fp, grid, layout, scene, sensor):
     return out
 
 
-def _add(total, stats):
-    for k, v in stats.items():
-        if isinstance(v, dict):
-            sub = total.setdefault(k, {})
-            for kk, vv in v.items():
-                sub[kk] = sub.get(kk, 0.0) + vv
-        else:
-            total[k] = total.get(k, 0) + v
+def _summary(runs):
+    """Per class: median and 10th percentile of the per-scene IoU (scenes with enough truth),
+    the pooled IoU and the visible truth area; plus the false-positive shares."""
+    from semantic_registration.core.classes import CLASSES
+
+    classes = {}
+    for c in CLASSES:
+        area = [r["truth"][c.id] * r["cell_area"] for r in runs]
+        ious = [r["inter"][c.id] / r["union"][c.id] for r, a in zip(runs, area)
+                if a >= MIN_TRUTH]
+        union = sum(r["union"][c.id] for r in runs)
+        classes[c.name] = {
+            "scenes": len(ious), "area": round(float(sum(area)), 1),
+            "median": float(np.median(ious)) if ious else None,
+            "p10": float(np.percentile(ious, 10)) if ious else None,
+            "pooled": float(sum(r["inter"][c.id] for r in runs) / union)
+            if ious and union else None}
+    marking = sum(r["marking"] for r in runs)
+    fp = {}
+    for r in runs:
+        for k, v in r["fp"].items():
+            fp[k] = fp.get(k, 0.0) + v
+    fp = {k: v / max(marking, 1.0) for k, v in fp.items()}
+    return {"classes": classes, "fp": fp,
+            "background": sum(v for k, v in fp.items() if k != "marking edges")}
 
 
 def _onnx_time(folder):
@@ -258,32 +303,39 @@ def _run_child(method, raster, out, polygons):
 
 # ---------------------------------------------------------------- tables
 
-def _print_iou(totals, n_seeds):
+def _print_iou(summary, cell, split, seeds):
     from semantic_registration.core.classes import CLASSES
 
-    print(f"per-class IoU, classical method, {n_seeds} seeds; visible truth area in m² "
-          f"(IoU over less than {MIN_TRUTH} m² is not shown)")
-    print(f"  {'class':30s} {'ortho':>7s} {'m²':>6s} {'intensity':>10s} {'m²':>6s}   goal")
+    print(f"\nper-class IoU at {cell * 100:g} cm cells, classical, {split} seeds "
+          f"{','.join(map(str, seeds))}: median / 10th percentile over scenes with at least "
+          f"{MIN_TRUTH} m² (n), pooled; '!' marks a missed goal")
+    print(f"  {'class':28s} {'ortho':>23s} {'intensity':>23s}   goal (median, p10)")
     for c in CLASSES:
-        cells = []
-        for sensor in ("ortho", "intensity"):
-            t = totals[sensor]
-            area = t["truth"][c.id] * t["cell_area"] / len(t["seeds"])
-            iou = f"{t['inter'][c.id] / t['union'][c.id]:.3f}" if area >= MIN_TRUTH else "-"
-            cells += [iou, f"{t['truth'][c.id] * t['cell_area']:.1f}"]
+        cells = [_cell(summary[sensor]["classes"][c.name], GOALS.get(c.name))
+                 for sensor in SENSORS]
         goal = GOALS.get(c.name)
-        print(f"  {c.name:30s} {cells[0]:>7s} {cells[1]:>6s} {cells[2]:>10s} {cells[3]:>6s}   "
-              f"{'≥ %.1f' % goal if goal else ''}")
+        text = "" if not goal else f"≥ {goal[0]:.1f}" + (f", ≥ {goal[1]:.1f}" if goal[1] else "")
+        print(f"  {c.name:28s} {cells[0]:>23s} {cells[1]:>23s}   {text}")
 
 
-def _print_fp(totals):
-    print(f"\nbackground false positives, share of the visible marking area (goal < {FP_GOAL:.0%})")
-    for sensor, t in totals.items():
-        fp = t["fp"]
-        parts = ", ".join(f"{k} {v / t['marking']:.1%}" for k, v in fp.items())
-        background = sum(v for k, v in fp.items() if k != "marking edges")
-        print(f"  {sensor:9s} {sum(fp.values()) / t['marking']:6.1%}  background "
-              f"{background / t['marking']:5.1%}  ({parts})")
+def _cell(stats, goal):
+    """'median / p10 (n) pooled' of one class and sensor, '!' after a missed goal."""
+    if stats["median"] is None:
+        return "-"
+    miss = goal and (stats["median"] < goal[0] or (goal[1] and stats["p10"] < goal[1]))
+    return (f"{stats['median']:.2f} / {stats['p10']:.2f} ({stats['scenes']}) "
+            f"{stats['pooled']:.2f}{'!' if miss else ' '}")
+
+
+def _print_fp(summary):
+    print(f"  false positives, share of the visible marking area (background goal < "
+          f"{FP_GOAL:.0%}):")
+    for sensor in SENSORS:
+        fp = summary[sensor]["fp"]
+        parts = ", ".join(f"{k} {v:.1%}" for k, v in fp.items())
+        background = summary[sensor]["background"]
+        print(f"    {sensor:9s} {sum(fp.values()):6.1%}  background {background:5.1%}"
+              f"{'!' if background >= FP_GOAL else ' '} ({parts})")
 
 
 if __name__ == "__main__":
