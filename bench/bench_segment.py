@@ -45,7 +45,7 @@ MIN_TRUTH = 0.5            # m² of visible truth in a scene below which its IoU
 KERB_BAND = 0.3            # m either side of the carriageway's edge
 EDGE_BAND = 0.06           # m: false positives this close to a truth marking are its outline
 EDGE_PIXELS = 1.5          # … or this many cells, at coarse cells
-SENSORS = ("ortho", "intensity")
+SENSORS = ["ortho", "intensity"]
 
 
 def main():
@@ -98,7 +98,11 @@ def _args():
     parser.add_argument("--no-timing", dest="timing", action="store_false",
                         help="skip the onnx timing and the time table")
     parser.add_argument("--json", help="write the figures to this JSON file")
-    return parser.parse_args()
+    parser.add_argument("--sensors", default=",".join(SENSORS),
+                        help="the sensors measured (default: both)")
+    args = parser.parse_args()
+    SENSORS[:] = args.sensors.split(",")
+    return args
 
 
 # ---------------------------------------------------------------- inputs
@@ -309,13 +313,13 @@ def _print_iou(summary, cell, split, seeds):
     print(f"\nper-class IoU at {cell * 100:g} cm cells, classical, {split} seeds "
           f"{','.join(map(str, seeds))}: median / 10th percentile over scenes with at least "
           f"{MIN_TRUTH} m² (n), pooled; '!' marks a missed goal")
-    print(f"  {'class':28s} {'ortho':>23s} {'intensity':>23s}   goal (median, p10)")
+    print(f"  {'class':28s} " + " ".join(f"{s:>23s}" for s in SENSORS) + "   goal (median, p10)")
     for c in CLASSES:
         cells = [_cell(summary[sensor]["classes"][c.name], GOALS.get(c.name))
                  for sensor in SENSORS]
         goal = GOALS.get(c.name)
         text = "" if not goal else f"≥ {goal[0]:.1f}" + (f", ≥ {goal[1]:.1f}" if goal[1] else "")
-        print(f"  {c.name:28s} {cells[0]:>23s} {cells[1]:>23s}   {text}")
+        print(f"  {c.name:28s} " + " ".join(f"{v:>23s}" for v in cells) + f"   {text}")
 
 
 def _cell(stats, goal):

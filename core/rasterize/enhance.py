@@ -8,6 +8,7 @@ from ..errors import InputError
 NORMALIZE = ("none", "uint8", "uint16")
 PERCENTILES = (2.0, 98.0)   # the cut QGIS's own cumulative stretch uses
 FLOAT_NODATA = -9999.0
+MAX_FILTER_TAG = "SEMREG_MAX_FILTER"   # dataset metadata: the filter's size in pixels
 
 
 def max_filter(values, size):
@@ -21,6 +22,18 @@ def max_filter(values, size):
     out = ndimage.maximum_filter(np.where(has, values, -np.inf), size=size, mode="nearest")
     out[~has] = np.nan
     return out.astype(np.float32)
+
+
+def tag_max_filter(ds, size):
+    """Record the maximum filter's size on the GDAL dataset `ds`: it fattens every bright mark
+    by size // 2 cells a side, which a segmenter has to undo to measure paint in metres."""
+    ds.SetMetadataItem(MAX_FILTER_TAG, str(int(size)))
+
+
+def max_filter_of(ds):
+    """The maximum filter's size recorded on `ds` (0: none recorded)."""
+    value = ds.GetMetadataItem(MAX_FILTER_TAG)
+    return int(value) if value and value.isdigit() else 0
 
 
 class Encoding:

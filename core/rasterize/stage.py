@@ -20,7 +20,7 @@ from ..atomic import check_not_input
 from ..errors import InputError
 from ..progress import NO_PROGRESS
 from ..raster_io import RasterWriter
-from .enhance import Encoding, max_filter as apply_max_filter
+from .enhance import Encoding, max_filter as apply_max_filter, tag_max_filter
 from .extent import data_bounds, output_grid
 from .fill import tin_fill
 from .grid_accumulate import STATISTICS, accumulator
@@ -198,6 +198,7 @@ class _TileJob:
         enc = self.encoding
         with RasterWriter(output, self.layout.grid, bands=2, dtype=enc.dtype,
                           nodata=enc.nodata, band_names=BAND_NAMES) as writer:
+            tag_max_filter(writer.ds, self.settings.max_filter)
             for k, tile in enumerate(self.tiles):
                 col0, row0, _, _ = self.layout.core(tile)
                 values = np.load(self._path(tile, "values"))

@@ -41,7 +41,7 @@ import cv2
 import numpy as np
 
 from .colour import not_paint, paint_hue
-from .extract import brightness, contrast_scale, paint_mask
+from .extract import brightness, contrast_scale, paint_mask, undo_max_filter
 from .parts import find_parts, measure
 from .rules import classify
 from .shapes import BAR_STROKE, BIG_HOLE, kind
@@ -57,7 +57,7 @@ SPLIT_WIDTH = 0.32       # m: opening diameter separating wide bars from thin li
 ZONE_REACH = 0.35        # m: outline pixels of a box lie this close to its hole
 LINE_SHARE, BAR_SHARE = 0.5, 0.9   # of a part that is a line (a bar) with bits stuck on
 LINE_RUN = 1.0           # m: the straight run that tells a line from what touches it
-INTENSITY_EDGE = 0.75    # edge level in intensity rasters (see ClassicalSegmenter)
+INTENSITY_EDGE = 0.5    # edge level in intensity rasters (see ClassicalSegmenter)
 EDGE_BAND = 2            # px either side of the detected edge that refinement may move
 BOX_DEPTH = 0.5          # m: the inside of a box reaches this far from its outline
 FLECK_REACH = 0.5        # m: the road around a pixel whose tint tells a sun fleck
@@ -70,11 +70,12 @@ JOINABLE = (None, "bar", "line")   # kinds of part an arrow may be broken into
 class ClassicalSegmenter:
     """Callable on a window: (planes, valid) → (classes, instances, table)."""
 
-    def __init__(self, cell, sensor="ortho"):
+    def __init__(self, cell, sensor="ortho", max_filter=0):
         self.cell = cell
         self.halo = int(math.ceil(HALO_M / min(cell)))
-        # the rasterizer's maximum filter (3 px by default) fattens marks by a pixel a side:
-        # their edge in an intensity raster lies higher up the step
+        # the rasterizer's maximum filter (3 px by default) fattens marks by a pixel a side,
+        # a line's width at 10 cm cells: undone before anything is measured
+        self.max_filter = max_filter
         self.edge_level = INTENSITY_EDGE if sensor == "intensity" else 0.5
         # an ortho's edge cuts through roofs and yards, whose strips along it would pass for
         # lines; an intensity raster ends on the road, where squares beyond its edge only
@@ -83,6 +84,7 @@ class ClassicalSegmenter:
 
     def __call__(self, planes, valid):
         cell = self.cell
+        planes = undo_max_filter(planes, valid, self.max_filter)
         hue = paint_hue(planes)
         reach = int(round(FLECK_REACH / min(cell)))
         body = (int(round(BODY_WIDTH / min(cell))) | 1, max(1, int(round(BODY_RIM / min(cell)))))

@@ -21,11 +21,30 @@ FINE_CELL = 0.05         # m: at coarser cells paint blends into its neighbours'
 SIGNAL_BLUR, BACKGROUND_BLUR = 0.02, 0.04  # m: Gaussian sigmas against sensor noise
 MIN_BLUR = 0.3           # px: a narrower blur is skipped (coarse rasters are smooth already)
 FLOOR = 1.0              # brightness floor before the log (dark pixels, zero intensity)
+PEAK_REACH = 0.1         # m: a paint pixel's own stroke peaks this close to it (or 2 px)
+PEAK_BLUR = 0.7          # px: sigma of that blur
+EDGE_KEEP = 0.04         # m (at least a pixel) inside the mask that keeps its place
 
 
 def brightness(planes):
     """Per-pixel brightness: max over the bands (a single band as is)."""
     return planes.max(axis=0) if planes.shape[0] > 1 else planes[0]
+
+
+def undo_max_filter(planes, valid, size):
+    """Grey erosion by the `size` px square of a raster that went through a maximum filter of
+    that size: together they make a closing, so every bright mark has its own width again
+    (the filter fattened it by size // 2 cells a side: a whole line width at 10 cm cells),
+    while the gaps the filter closed stay closed. Nodata neither erodes nor is eroded."""
+    if size <= 1:
+        return planes
+    kernel = np.ones((size, size), np.uint8)
+    out = np.empty_like(planes)
+    for k, plane in enumerate(planes):
+        eroded = cv2.erode(np.where(valid, plane, np.float32(np.inf)), kernel,
+                           borderType=cv2.BORDER_REPLICATE)
+        out[k] = np.where(valid, eroded, plane)
+    return out
 
 
 def se_pixels(cell):
@@ -89,4 +108,26 @@ def paint_mask(planes, valid, cell, exclude, open_edges=False):
     road = valid & (contrast <= LOW * k)
     excluded = exclude(road)
     contrast[excluded] = 0.0
-    return hysteresis(contrast, HIGH * k, LOW * k), contrast, road & ~excluded
+    mask = half_contrast(hysteresis(contrast, HIGH * k, LOW * k), contrast, cell)
+    return mask, contrast, road & ~excluded
+
+
+def half_contrast(mask, contrast, cell, level=0.4):
+    """The mask cut back to where the brightness is `level` of the way from the background to
+    the stroke's own peak nearby.
+
+    The hysteresis keeps every pixel that paint covers in part, so it fattens each stroke by
+    up to a pixel a side: 2 cm at 2 cm cells, but a whole line width at 10 cm, where lines
+    grow into bars and touching markings merge. A pixel at least half covered is paint,
+    whatever the cell; pixels well inside keep their place (worn patches stay filled). The
+    peak is taken on a slightly blurred contrast, so one noisy pixel does not cut a faint
+    stroke away.
+    """
+    r = max(2, int(round(PEAK_REACH / cell)))
+    disk = cv2.getStructuringElement(cv2.MORPH_ELLIPSE, (2 * r + 1,) * 2)
+    steady = cv2.GaussianBlur(np.where(mask, contrast, np.float32(0)), (0, 0), PEAK_BLUR)
+    peak = cv2.dilate(steady, disk)
+    edge = np.log1p(level * np.expm1(peak))
+    band = max(1, int(round(EDGE_KEEP / cell)))
+    inner = cv2.erode(mask.astype(np.uint8), np.ones((2 * band + 1,) * 2, np.uint8)) > 0
+    return inner | (mask & (contrast >= edge))

@@ -12,6 +12,7 @@ from osgeo import gdal
 
 from ..errors import InputError
 from ..raster_io import open_raster, raster_grid, read_window
+from ..rasterize.enhance import max_filter_of
 
 SENSORS = ("auto", "ortho", "intensity")
 STRETCH_SAMPLES = 1024      # the decimated read for the stretch is at most this many px a side
@@ -27,6 +28,7 @@ class Source:
     bands: list          # 1-based band numbers read
     nodata: list         # per band read, or None
     alpha: int           # 1-based alpha band, or 0
+    max_filter: int = 0  # px of the maximum filter the rasterizer ran (intensity; 0: none)
 
     def read(self, col0, row0, cols, rows):
         """(planes float32 (bands, rows, cols), valid bool (rows, cols)) of a window."""
@@ -55,7 +57,8 @@ def open_source(path, sensor="auto"):
     alpha = next((b for b in range(1, n + 1)
                   if ds.GetRasterBand(b).GetColorInterpretation() == gdal.GCI_AlphaBand), 0)
     nodata = [ds.GetRasterBand(b).GetNoDataValue() for b in bands]
-    return Source(str(path), ds, raster_grid(ds), sensor, bands, nodata, alpha)
+    return Source(str(path), ds, raster_grid(ds), sensor, bands, nodata, alpha,
+                  max_filter_of(ds) if sensor == "intensity" else 0)
 
 
 def byte_stretch(source):

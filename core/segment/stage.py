@@ -92,7 +92,7 @@ def color_table():
 def _segmenter(method, source, model, class_map, conf, iou):
     cell = (source.grid.dx, source.grid.dy)
     if method == "classical":
-        return ClassicalSegmenter(cell, source.sensor)
+        return ClassicalSegmenter(cell, source.sensor, source.max_filter)
     if not model:
         raise InputError("the onnx method needs a model file (a YOLOv8/YOLO11-seg ONNX export)")
     from .onnx_segmenter import OnnxSegmenter

@@ -20,7 +20,9 @@ from semantic_registration.core.rasterize import rasterize_pointcloud
 from semantic_registration.core.segment import segment_markings
 from semantic_registration.core.segment.classical import FLECK_REACH
 from semantic_registration.core.segment.colour import not_paint, paint_hue
-from semantic_registration.core.segment.extract import log_contrast, paint_mask, se_pixels
+from semantic_registration.core.rasterize.enhance import max_filter
+from semantic_registration.core.segment.extract import (log_contrast, paint_mask, se_pixels,
+                                                        undo_max_filter)
 from semantic_registration.core.segment.source import open_source
 from semantic_registration.core.synthetic.layout import make_layout
 from semantic_registration.core.synthetic.ortho import covered_area
@@ -231,3 +233,56 @@ def test_a_white_car_at_an_arrow_s_tail_is_no_part_of_it():
     classes = _segment(planes)
     assert (classes[(shaft & (np.arange(500) > 165)) | head]
             == class_id("straight_arrow")).mean() > 0.9
+
+
+@pytest.fixture(scope="module")
+def coarse_scene(tmp_path_factory):
+    """The test scene at 10 cm cells, as MLS users often rasterize (3 px maximum filter)."""
+    folder = tmp_path_factory.mktemp("segment_coarse")
+    paths = generate_scene(str(folder), SceneParams.test(seed=5, cell=0.10, density=1200))
+    paths["intensity"] = str(folder / "intensity.tif")
+    rasterize_pointcloud([paths["pointcloud"]], paths["intensity"], reference=paths["ortho"])
+    return paths
+
+
+def test_crossings_hold_at_10_cm_cells(coarse_scene, tmp_path):
+    """At 10 cm the maximum filter fattens a stripe by a whole line width and partly covered
+    pixels another: both are undone, so stripes keep their painted width."""
+    ortho, _, _ = _evaluate(coarse_scene, "ortho", tmp_path)
+    intensity, fp, _ = _evaluate(coarse_scene, "intensity", tmp_path)
+    # before: ortho crossings 0.81, stop line 0.26; intensity crossing 0.42
+    assert ortho["pedestrian_crossing"] > 0.9 and ortho["bicycle_crossing"] > 0.9
+    assert ortho["stop_line"] > 0.45
+    assert intensity["pedestrian_crossing"] > 0.55
+    assert fp < 0.15
+
+
+def test_the_rasterizer_s_maximum_filter_is_recorded_and_undone(scene):
+    """The intensity raster says which maximum filter made it; eroding by it gives a bar its
+    width back (a 4-cell bar grown to 6 by a 3 px filter)."""
+    assert open_source(scene["intensity"]).max_filter == 3
+    assert open_source(scene["ortho"]).max_filter == 0
+    plane = np.full((1, 20, 30), 10.0, np.float32)
+    plane[0, 8:12, 5:25] = 100.0
+    valid = np.ones((20, 30), bool)
+    valid[:, 27:] = False                       # nodata neither erodes nor is eroded
+    grown = max_filter(plane[0], 3)[None]
+    restored = undo_max_filter(grown, valid, 3)
+    assert ((grown[0] > 50).sum(axis=0)[10], (restored[0] > 50).sum(axis=0)[10]) == (6, 4)
+    assert np.array_equal(restored[0, :, 27:], grown[0, :, 27:])
+
+
+def test_partly_covered_pixels_do_not_fatten_a_line():
+    """A 15 cm line on 10 cm cells, drawn at sub-pixel offsets: the mask is as wide as the
+    paint (1 or 2 cells), not every cell the paint touches (2 or 3)."""
+    cell = 0.10
+    for offset in (0.0, 0.03, 0.05, 0.08):
+        rows = np.arange(40) * cell
+        cover = np.clip(np.minimum(rows + cell, 2.0 + offset + 0.15)
+                        - np.maximum(rows, 2.0 + offset), 0, cell) / cell
+        road = np.random.default_rng(1).normal(60.0, 1.0, (40, 80)).astype(np.float32)
+        planes = (road + 140.0 * cover[:, None])[None].astype(np.float32)
+        mask, _, _ = paint_mask(planes, np.ones((40, 80), bool), cell,
+                                lambda road: np.zeros_like(road))
+        width = mask[:, 40].sum()
+        assert width * cell == pytest.approx(0.15, abs=0.051), offset
