@@ -41,7 +41,7 @@ import cv2
 import numpy as np
 
 from .colour import not_paint, paint_hue
-from .extract import brightness, contrast_scale, paint_mask, undo_max_filter
+from .extract import EDGE_KEEP, brightness, contrast_scale, paint_mask, undo_max_filter
 from .parts import find_parts, measure
 from .rules import classify
 from .shapes import BAR_STROKE, BIG_HOLE, kind
@@ -58,7 +58,6 @@ ZONE_REACH = 0.35        # m: outline pixels of a box lie this close to its hole
 LINE_SHARE, BAR_SHARE = 0.5, 0.9   # of a part that is a line (a bar) with bits stuck on
 LINE_RUN = 1.0           # m: the straight run that tells a line from what touches it
 INTENSITY_EDGE = 0.5    # edge level in intensity rasters (see ClassicalSegmenter)
-EDGE_BAND = 2            # px either side of the detected edge that refinement may move
 BOX_DEPTH = 0.5          # m: the inside of a box reaches this far from its outline
 FLECK_REACH = 0.5        # m: the road around a pixel whose tint tells a sun fleck
 BODY_WIDTH = 0.8         # m: brighter than sunlit road and this wide is a body, no paint
@@ -103,7 +102,7 @@ class ClassicalSegmenter:
         markings = classify(parts, cell, bare)
         for m in markings:
             for p in m.parts:
-                _refine_edge(p, contrast, self.edge_level)
+                _refine_edge(p, contrast, self.edge_level, min(cell))
         return _rasterise(markings, mask.shape)
 
 
@@ -252,15 +251,15 @@ def _components(mask, box):
     return out
 
 
-def _refine_edge(part, contrast, level):
+def _refine_edge(part, contrast, level, cell):
     """Move the part's edge to where the brightness is `level` of the way from the
     background to the part's own (0.5: the edge of a blurred step).
 
     Detection thresholds sit low to catch worn paint, which leaves the mask a little fat;
-    pixels well inside keep their place, so worn patches stay filled.
+    pixels deeper inside than EDGE_KEEP keep their place, so worn patches stay filled.
     """
     c0, r0, w, h = part.box
-    pad = EDGE_BAND
+    pad = max(1, int(round(EDGE_KEEP / cell)))
     a0, b0 = max(0, r0 - pad), max(0, c0 - pad)
     a1, b1 = min(contrast.shape[0], r0 + h + pad), min(contrast.shape[1], c0 + w + pad)
     local = np.zeros((a1 - a0, b1 - b0), np.uint8)
