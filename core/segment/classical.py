@@ -45,6 +45,7 @@ from .extract import EDGE_KEEP, brightness, contrast_scale, paint_mask, undo_max
 from .parts import find_parts, measure
 from .rules import classify
 from .shapes import BAR_STROKE, BIG_HOLE, kind
+from .standards import ARROW_LENGTH, LINE_WIDTH
 
 HALO_M = 8.0             # m of context around a window's core: the largest marking fits
 MIN_AREA = 0.02          # m²: smaller specks are noise
@@ -64,6 +65,9 @@ BODY_WIDTH = 0.8         # m: brighter than sunlit road and this wide is a body,
 BODY_RIM = 0.1           # m around a body that its rim takes
 JOIN_GAP = 0.1           # m: pieces of an arrow a shadow's edge broke apart are this close
 JOINABLE = (None, "bar", "line")   # kinds of part an arrow may be broken into
+LONG_RUN = ARROW_LENGTH[1]  # m: a straight run longer than any arrow is a line
+RUN_TILTS = np.radians([-0.4, 0.0, 0.4])   # around each line's direction, for the run
+SYMBOLS = ("arrow", "bar", "zone", "square")   # what a line may be split off for
 
 
 class ClassicalSegmenter:
@@ -119,7 +123,8 @@ def _decompose(part, logb, hue, cell, depth=5):
     shape by its outlines and widths; measure the pieces again."""
     pieces = _split_colours(part, hue)
     if not pieces and depth > 0 and kind(part, cell) is None:
-        pieces = _split_box(part, cell) or _split_widths(part, cell) or _split_line(part, cell)
+        pieces = _split_long_line(part, logb, hue, cell) or _split_box(part, cell) or \
+            _split_widths(part, cell) or _split_line(part, cell)
     if not pieces or depth == 0:
         return [part]
     out = []
@@ -238,6 +243,62 @@ def _split_line(part, cell):
             * part.mask.sum():
         return None
     return _components(line, part.box) + _components(rest, part.box)
+
+
+def _split_long_line(part, logb, hue, cell):
+    """Lines longer than any arrow apart from the symbols they touch: at coarse cells (or
+    where a turn arrow's branch reaches the lane line) arrows, stop lines and boxes merge
+    with the lines beside them, and splitting by width would cut the arrows into heads and
+    shafts. Only when a SYMBOLS shape is freed: a kerb along a line would otherwise come out
+    as one more line."""
+    n = int(round(LONG_RUN / min(cell)))
+    if part.length < LONG_RUN:
+        return None
+    mask = part.mask.astype(np.uint8)
+    line = np.zeros(mask.shape, bool)
+    for angle in _long_directions(mask, n):
+        for tilt in RUN_TILTS:
+            line |= _run_along(mask, angle + tilt, n)
+    # slivers along the run (a kerb's rim, a ragged edge) stay with the line, or they would
+    # come out as rows of short lines
+    r = max(1, int(round(LINE_WIDTH[1] / 2 / min(cell))))
+    disk = cv2.getStructuringElement(cv2.MORPH_ELLIPSE, (2 * r + 1,) * 2)
+    line = part.mask & (cv2.dilate(line.astype(np.uint8), disk) > 0)
+    rest = _components(part.mask & ~(cv2.dilate(line.astype(np.uint8), np.ones((3, 3),
+                                                                             np.uint8)) > 0),
+                       part.box)
+    if not line.any() or not any(kind(measure(crop, box, logb, hue, cell), cell) in SYMBOLS
+                                 for crop, box in rest if crop.sum() * cell[0] * cell[1]
+                                 >= MIN_AREA):
+        return None
+    return _components(line, part.box) + rest
+
+
+def _long_directions(mask, n):
+    """Directions (rad, map orientation, in [0, π)) of the straight runs of at least `n` px
+    in `mask` (a glued corner of an intersection holds lines both ways), 1° apart."""
+    segments = cv2.HoughLinesP(mask * 255, 1, np.pi / 720, max(10, n // 2), minLineLength=n,
+                               maxLineGap=2)
+    if segments is None:
+        return []
+    x1, y1, x2, y2 = segments[:, 0, :].T.astype(float)
+    angles = np.sort(np.arctan2(y1 - y2, x2 - x1) % np.pi)    # rows run south
+    keep = np.concatenate([[True], np.diff(angles) > np.radians(1.0)])
+    return list(angles[keep])
+
+
+def _run_along(mask, angle, n):
+    """Pixels of `mask` on straight runs of `n` px in direction `angle` (map orientation):
+    an opening by a line, done on the mask turned so that the line is a row."""
+    rows, cols = mask.shape
+    side = int(math.ceil(math.hypot(rows, cols))) + 2
+    turn = cv2.getRotationMatrix2D((cols / 2, rows / 2), -math.degrees(angle), 1.0)
+    turn[:, 2] += ((side - cols) / 2, (side - rows) / 2)
+    turned = cv2.warpAffine(mask, turn, (side, side), flags=cv2.INTER_NEAREST)
+    opened = cv2.morphologyEx(turned, cv2.MORPH_OPEN, np.ones((1, n), np.uint8))
+    back = cv2.warpAffine(opened, turn, (cols, rows),
+                          flags=cv2.INTER_NEAREST | cv2.WARP_INVERSE_MAP)
+    return (back > 0) & (mask > 0)
 
 
 def _components(mask, box):

@@ -15,7 +15,7 @@ from shapely import affinity
 
 from semantic_registration.core.classes import class_id
 from semantic_registration.core.geom_raster import burn
-from semantic_registration.core.raster_io import open_raster, raster_grid
+from semantic_registration.core.raster_io import Grid, open_raster, raster_grid
 from semantic_registration.core.rasterize import rasterize_pointcloud
 from semantic_registration.core.segment import segment_markings
 from semantic_registration.core.segment.classical import FLECK_REACH
@@ -286,3 +286,37 @@ def test_partly_covered_pixels_do_not_fatten_a_line():
                                 lambda road: np.zeros_like(road))
         width = mask[:, 40].sum()
         assert width * cell == pytest.approx(0.15, abs=0.051), offset
+
+
+def _drawn(geoms, cell, size):
+    """Intensity-like planes (1 band, noisy road at 60, paint at 200) with `geoms` (shapely,
+    metres, y up from the bottom edge) burnt by pixel centres; and the paint mask."""
+    grid = _grid(cell, size)
+    paint = burn(grid, [(g, 1) for g in geoms]) > 0
+    planes = np.where(paint, 200.0, 60.0)[None].astype(np.float32)
+    planes += np.random.default_rng(0).normal(0, 2.0, planes.shape).astype(np.float32)
+    return planes, paint
+
+
+def _grid(cell, size):
+    """The grid of `size` (width, height) metres at `cell`, its origin at the bottom left."""
+    return Grid(0.0, size[1], cell, cell, int(round(size[0] / cell)), int(round(size[1] / cell)))
+
+
+@pytest.mark.parametrize("cell", [0.02, 0.05, 0.10])
+def test_a_turn_arrow_whose_branch_touches_the_lane_line_is_found(cell):
+    """The branch of a straight+left arrow reaches the lane line beside it (drawn so, or
+    merged at coarse cells): the line, longer than any arrow, is split off and the arrow
+    keeps its class and its whole shaft (a split by width would cut heads from shafts)."""
+    from semantic_registration.core.segment.classical import ClassicalSegmenter
+    from semantic_registration.core.synthetic.shapes import straight_left_arrow
+
+    arrow = affinity.translate(straight_left_arrow(5.0), 10.0, 2.0)
+    line = shapely.box(1.0, 3.43, 24.0, 3.58)       # just touches the branch's tip
+    assert arrow.intersects(line)
+    planes, paint = _drawn([arrow, line], cell, (25.0, 5.0))
+    classes = ClassicalSegmenter((cell, cell), "intensity")(planes,
+                                                            np.ones(paint.shape, bool))[0]
+    truth = burn(_grid(cell, (25.0, 5.0)), [(arrow, 1)]) > 0
+    found = classes == class_id("straight_left_arrow")
+    assert (found & truth).sum() / (found | truth).sum() > 0.75
