@@ -46,6 +46,8 @@ KERB_BAND = 0.3            # m either side of the carriageway's edge
 EDGE_BAND = 0.06           # m: false positives this close to a truth marking are its outline
 EDGE_PIXELS = 1.5          # … or this many cells, at coarse cells
 SENSORS = ["ortho", "intensity"]
+UNCLASSED = 255            # truth value of paint that has no class
+RANDOMIZED = False         # set by --randomized: scenes drawn by random_scene_params
 
 
 def main():
@@ -59,7 +61,11 @@ def main():
                 continue
             runs = {sensor: [] for sensor in SENSORS}
             for seed in seeds:
-                folder = _scene(seed, cell, args.cache)
+                try:
+                    folder = _scene(seed, cell, args.cache)
+                except ValueError as exc:      # the generator's own failure: say so, go on
+                    print(f"seed {seed} at {cell:g} m: no scene ({exc})")
+                    continue
                 for sensor in SENSORS:
                     stats, seconds, mp = _evaluate(folder, sensor)
                     runs[sensor].append(stats)
@@ -100,8 +106,13 @@ def _args():
     parser.add_argument("--json", help="write the figures to this JSON file")
     parser.add_argument("--sensors", default=",".join(SENSORS),
                         help="the sensors measured (default: both)")
+    parser.add_argument("--randomized", action="store_true",
+                        help="randomized scenes (random_scene_params: layouts, standards, "
+                             "surfaces, sensors drawn per seed; 40 × 40 m)")
     args = parser.parse_args()
     SENSORS[:] = args.sensors.split(",")
+    global RANDOMIZED
+    RANDOMIZED = args.randomized
     return args
 
 
@@ -110,15 +121,29 @@ def _args():
 def _scene(seed, cell, cache):
     """A cached scene folder with ortho.tif, intensity.tif and the truth."""
     from semantic_registration.core.rasterize import rasterize_pointcloud
-    from semantic_registration.core.synthetic.scene import SceneParams, generate_scene
+    from semantic_registration.core.synthetic.scene import (SceneParams, generate_scene,
+                                                            random_scene_params)
 
-    folder = os.path.join(cache, f"scene_{seed}_{round(cell * 1000)}mm")
+    kind = "rand" if RANDOMIZED else "scene"
+    folder = os.path.join(cache, f"{kind}_{seed}_{round(cell * 1000)}mm")
     intensity = os.path.join(folder, "intensity.tif")
     if not os.path.exists(intensity):
-        paths = generate_scene(folder, SceneParams(seed=seed, length=80, cell=cell,
-                                                   density=1500))
+        params = random_scene_params(seed, cell=cell, density=1500) if RANDOMIZED else \
+            SceneParams(seed=seed, length=80, cell=cell, density=1500)
+        paths = generate_scene(folder, params)
         rasterize_pointcloud([paths["pointcloud"]], intensity, reference=paths["ortho"])
     return folder
+
+
+def _layout(scene):
+    """The scene's layout, rebuilt from its parameters (style included)."""
+    from semantic_registration.core.synthetic.layout import DEPTH, make_layout
+    from semantic_registration.core.synthetic.scene import SceneParams
+
+    p = {k: tuple(v) if isinstance(v, list) else v for k, v in scene["params"].items()}
+    params = SceneParams(**p)
+    return make_layout(params.seed, params.length, params.origin, style=params.style(),
+                       depth=params.width or DEPTH)
 
 
 def _truth(folder, grid, sensor):
@@ -127,23 +152,30 @@ def _truth(folder, grid, sensor):
     from shapely import wkb
 
     from semantic_registration.core.geom_raster import burn
-    from semantic_registration.core.synthetic.layout import make_layout
     from semantic_registration.core.synthetic.ortho import covered_area
     from semantic_registration.core.vector_io import read_layer
 
     scene = json.load(open(os.path.join(folder, "scene.json")))
-    p = scene["params"]
-    layout = make_layout(p["seed"], p["length"], tuple(p["origin"]))
+    layout = _layout(scene)
     rows, _ = read_layer(os.path.join(folder, "markings_truth.gpkg"))
     items = [(wkb.loads(g), a["class_id"]) for g, a in rows]
+    other = os.path.join(folder, "other_paint.gpkg")
+    # paint of no class (give-way teeth, stall lines, hatching): marked there is no false
+    # positive, nor a class
+    unclassed = [(wkb.loads(g), UNCLASSED) for g, _ in read_layer(other)[0]] \
+        if os.path.exists(other) else []
     if sensor == "intensity":
         m = scene["misalignment"]
         coeffs = [m["a"], m["b"], m["c"], m["d"], m["e"], m["f"]]
         items = [(affinity.affine_transform(g, coeffs), c) for g, c in items]
+        unclassed = [(affinity.affine_transform(g, coeffs), c) for g, c in unclassed]
         hidden = None
     else:
-        hidden = burn(grid, [(covered_area(layout, p["seed"]), 1)]) > 0
-    return burn(grid, items), hidden, layout, scene
+        hidden = burn(grid, [(covered_area(layout, scene["params"]["seed"]), 1)]) > 0
+    truth = burn(grid, items)
+    if unclassed:
+        truth[(burn(grid, unclassed) > 0) & (truth == 0)] = UNCLASSED
+    return truth, hidden, layout, scene
 
 
 # ---------------------------------------------------------------- measurements
@@ -166,7 +198,7 @@ def _evaluate(folder, sensor):
     seen = valid if hidden is None else valid & ~hidden
     stats = {"inter": np.zeros(14), "union": np.zeros(14), "truth": np.zeros(14)}
     for c in range(1, 14):
-        t, p = (truth == c) & seen, (pred == c) & seen
+        t, p = (truth == c) & seen, (pred == c) & seen & (truth != UNCLASSED)
         stats["inter"][c] += (t & p).sum()
         stats["union"][c] += (t | p).sum()
         stats["truth"][c] += t.sum()
@@ -176,7 +208,9 @@ def _evaluate(folder, sensor):
     band = max(EDGE_BAND, EDGE_PIXELS * grid.dx)
     stats["fp"] = {"marking edges": float((fp & (edge <= band)).sum()),
                    **_fp_by_place(fp & (edge > band), grid, layout, scene, sensor)}
-    stats["marking"] = float(((truth > 0) & seen).sum())
+    stats["unclassed"] = float(((pred > 0) & (truth == UNCLASSED) & valid).sum())
+    stats["family"] = scene.get("style", {}).get("markings", {}).get("family", "taiwan")
+    stats["marking"] = float(((truth > 0) & (truth != UNCLASSED) & seen).sum())
     stats["cell_area"] = grid.dx * grid.dy
     return stats, seconds, grid.width * grid.height / 1e6
 
@@ -231,8 +265,25 @@ def _summary(runs):
         for k, v in r["fp"].items():
             fp[k] = fp.get(k, 0.0) + v
     fp = {k: v / max(marking, 1.0) for k, v in fp.items()}
+    families = sorted({r["family"] for r in runs})
     return {"classes": classes, "fp": fp,
-            "background": sum(v for k, v in fp.items() if k != "marking edges")}
+            "background": sum(v for k, v in fp.items() if k != "marking edges"),
+            "unclassed": sum(r["unclassed"] for r in runs) / max(marking, 1.0),
+            "families": {f: _goal_medians([r for r in runs if r["family"] == f])
+                         for f in families} if len(families) > 1 else {}}
+
+
+def _goal_medians(runs):
+    """{class: (median IoU, scenes)} of the goal classes over `runs`."""
+    out = {}
+    for name in GOALS:
+        from semantic_registration.core.classes import class_id
+        c = class_id(name)
+        ious = [r["inter"][c] / r["union"][c] for r in runs
+                if r["truth"][c] * r["cell_area"] >= MIN_TRUTH]
+        if ious:
+            out[name] = (float(np.median(ious)), len(ious))
+    return out
 
 
 def _onnx_time(folder):
@@ -339,7 +390,12 @@ def _print_fp(summary):
         parts = ", ".join(f"{k} {v:.1%}" for k, v in fp.items())
         background = summary[sensor]["background"]
         print(f"    {sensor:9s} {sum(fp.values()):6.1%}  background {background:5.1%}"
-              f"{'!' if background >= FP_GOAL else ' '} ({parts})")
+              f"{'!' if background >= FP_GOAL else ' '} ({parts}); on paint of no class "
+              f"{summary[sensor]['unclassed']:.1%}")
+    for sensor in SENSORS:
+        for family, medians in summary[sensor]["families"].items():
+            text = ", ".join(f"{k} {v[0]:.2f} ({v[1]})" for k, v in medians.items())
+            print(f"    {sensor:9s} {family:15s} median IoU: {text}")
 
 
 if __name__ == "__main__":

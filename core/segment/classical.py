@@ -44,8 +44,8 @@ from .colour import not_paint, paint_hue
 from .extract import EDGE_KEEP, brightness, contrast_scale, paint_mask, undo_max_filter
 from .parts import find_parts, measure
 from .rules import classify
-from .shapes import BAR_STROKE, BIG_HOLE, kind
-from .standards import ARROW_LENGTH, LINE_WIDTH
+from .shapes import BAR_STROKE, BIG_HOLE, SHAFT_MAX, kind
+from .standards import ARROW_MAX, LINE_WIDTH
 
 HALO_M = 8.0             # m of context around a window's core: the largest marking fits
 MIN_AREA = 0.02          # m²: smaller specks are noise
@@ -63,9 +63,11 @@ BOX_DEPTH = 0.5          # m: the inside of a box reaches this far from its outl
 FLECK_REACH = 0.5        # m: the road around a pixel whose tint tells a sun fleck
 BODY_WIDTH = 0.8         # m: brighter than sunlit road and this wide is a body, no paint
 BODY_RIM = 0.1           # m around a body that its rim takes
-JOIN_GAP = 0.1           # m: pieces of an arrow a shadow's edge broke apart are this close
-JOINABLE = (None, "bar", "line")   # kinds of part an arrow may be broken into
-LONG_RUN = ARROW_LENGTH[1]  # m: a straight run longer than any arrow is a line
+JOIN_GAP = 0.2           # m: pieces of an arrow a shadow's edge broke apart, or worn paint
+                         # cut across its shaft, are this close
+JOINABLE = (None, "bar", "line", "arrow")   # kinds of part an arrow may be broken into (the
+                         # head with a stub of shaft is an arrow already)
+LONG_RUN = ARROW_MAX     # m: a straight run longer than any arrow is a line
 RUN_TILTS = np.radians([-0.4, 0.0, 0.4])   # around each line's direction, for the run
 SYMBOLS = ("arrow", "bar", "zone", "square")   # what a line may be split off for
 
@@ -135,9 +137,10 @@ def _decompose(part, logb, hue, cell, depth=5):
 
 
 def _join_arrows(parts, shape, logb, hue, cell):
-    """Pairs of parts of a JOINABLE kind (no marking shape, a bar, a line) within JOIN_GAP of
-    each other, joined where together they make an arrow: a shadow's soft edge across an
-    arrow can break off its head, leaving a bar (the shaft) and a triangle."""
+    """Pairs of parts of a JOINABLE kind (no marking shape, a bar, a line, an arrow) within
+    JOIN_GAP of each other, joined where together they make an arrow: a shadow's soft edge
+    across an arrow can break off its head, leaving a bar (the shaft) and a triangle, and
+    paint worn off across the shaft leaves a bar and a shorter arrow (two arrows stay two)."""
     loose = sorted((i for i, p in enumerate(parts) if kind(p, cell) in JOINABLE),
                    key=lambda i: -parts[i].area)
     canvas = np.zeros(shape, np.int32)
@@ -158,12 +161,36 @@ def _join_arrows(parts, shape, logb, hue, cell):
         for j in np.unique(canvas[a0:a0 + local.shape[0], b0:b0 + local.shape[1]][reach]) - 1:
             if j < 0 or j == i or j in used:
                 continue
+            if not _may_join(parts[i], parts[j], cell):
+                continue
             whole = _union(parts[i], parts[j], logb, hue, cell)
-            if kind(whole, cell) == "arrow":
+            if kind(whole, cell) == "arrow" and _extends(whole, parts[i], parts[j], cell):
                 joined.append(whole)
                 used.update((i, j))
                 break
     return [p for i, p in enumerate(parts) if i not in used] + joined
+
+
+def _may_join(a, b, cell):
+    """Two arrows stay two; an arrow joins only a strip no wider than a shaft (its tail
+    worn off), not a car's rim or a blob beside it."""
+    kinds = (kind(a, cell), kind(b, cell))
+    if kinds == ("arrow", "arrow"):
+        return False
+    if "arrow" in kinds:
+        other = b if kinds[0] == "arrow" else a
+        return other.width <= SHAFT_MAX
+    return True
+
+
+def _extends(whole, a, b, cell):
+    """True unless an arrow joined a strip that does not carry it on along its axis (the
+    whole is then hardly longer than the arrow)."""
+    arrows = [p for p in (a, b) if kind(p, cell) == "arrow"]
+    if not arrows:
+        return True
+    other = b if arrows[0] is a else a
+    return whole.length >= arrows[0].length + 0.8 * other.length
 
 
 def _union(a, b, logb, hue, cell):

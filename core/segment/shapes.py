@@ -1,8 +1,10 @@
 """What a single paint component looks like: a bar, a square, a line, an arrow, text, a box.
 
-Sizes are in metres and follow common marking standards (Taiwanese, as in the paper, with
-room for European ones): lines 0.10–0.30 m wide, crossing stripes and stop lines 0.3–0.6 m,
-arrows 3–7.5 m long, digits 1.2–4 m tall, waiting-zone boxes several metres.
+Sizes are in metres and come from the ranges real marking standards span (standards.py):
+lines 0.10-0.30 m wide, crossing stripes and stop lines 0.2-0.6 m, arrows 1.5-9 m long with
+heads 0.45-1.8 m wide, digits 1.2-6 m tall, waiting-zone boxes several metres. An arrow's
+own proportions (how far a straight head reaches off the shaft, how far back a head goes)
+scale with its length: REFERENCE_ARROW is the length at which they are given.
 """
 import math
 
@@ -10,6 +12,7 @@ import cv2
 import numpy as np
 
 from ..classes import class_id
+from .standards import ARROW_LENGTH, ARROW_MAX, ARROW_SHAFT
 
 BAR_STROKE = 0.28    # m: bars (stop lines, crossing stripes) are wider than lines
 THICK_SHARE = 0.05   # lines and outlines have (almost) no pixel in a thick stroke
@@ -17,15 +20,25 @@ BIG_HOLE = 1.5       # m²: a hole this big makes an outline box (a waiting zone
 ARROW_HOLE = 0.2     # m²: an arrow has no hole bigger than this (a branch's barb closes one)
 SIDE_DRAWN = 0.5     # share of a side's length an outline box draws
 RIM = 0.3            # m: an outline's pixels lie this close to its rectangle's edges
+REFERENCE_ARROW = 5.0   # m: the arrow length at which the proportions below are given
+# the gate a part passes before its arrow shape is looked at: lane-use arrows from the
+# shortest (the MUTCD's 8 ft, 2.4 m) to the longest; mean strokes from a thin shaft's with
+# its head (0.15 m). Shorter ones (1.5 m bicycle-lane arrows) and thinner strokes are left
+# out: below that, cars' rims and window strips pass for arrows (bench_segment, randomized
+# scenes: ortho false positives 20 % → 32 % with the gate at 1.35 m and 0.10 m)
+ARROW_GATE = (0.9 * 2.4, ARROW_MAX)
+ARROW_STROKE = 0.15
 TURN_REACH = 0.8     # m off the shaft: farther than a straight head reaches (0.45 m)
 NEAR_AXIS = 0.6      # m: what lies farther off the shaft belongs to a turn branch
-BRANCH = 0.3         # m²: the least paint a turn branch holds
+BRANCH = 0.3         # m²: the least paint a turn branch holds (scales with the area)
 HEAD_REACH = 1.6     # m: how far back from the tip a head reaches
+HEAD_BASE = 0.4      # m: the head's base is measured this far behind the tip, or more
+HEAD_POINT = 0.3     # m: the tip's own slice
 HEAD_RATIO = 1.6     # a head is at least this many times as wide as the shaft
 HEAD_MARGIN = 0.3    # m, and this much wider
-BARB = 0.075         # m: each barb of a head reaches this far beyond the shaft's edge
-SHAFT_MAX = 0.5      # m: an arrow's tail is a single shaft, no wider than this
 CENTRAL_TIP = 0.4    # m: the tip of a straight head lies this close to the shaft
+BARB = 0.075         # m: each barb of a head reaches this far beyond the shaft's edge
+SHAFT_MAX = ARROW_SHAFT[1] + 0.2    # m: an arrow's tail is a single shaft, no wider
 SHAFT_TILT = math.radians(30)   # a turn branch tilts the rectangle this far off the shaft
 SLICE = 0.1          # m: slices across the axis in which an arrow's width is measured
 SHAFT_FITS = 2       # fits of the shaft's direction, each on the last one's tail third
@@ -38,8 +51,9 @@ def kind(part, cell):
     thin = part.thick <= THICK_SHARE
     if thin and 2.0 <= L <= 10.0 and W >= 1.5 and _outline(part, cell):
         return "zone"
-    if 2.5 <= L <= 8.0 and 0.5 <= W <= 3.5 and L >= 1.2 * W and 0.22 <= stroke <= 0.6 \
-            and fill <= 0.65 and not _holed(part) and arrow_class(part, cell) is not None:
+    if ARROW_GATE[0] <= L <= ARROW_LENGTH[1] and 0.5 <= W <= 3.5 and L >= 1.2 * W \
+            and ARROW_STROKE <= stroke <= 0.6 and fill <= 0.65 \
+            and not _holed(part, _scale(part)) and arrow_class(part, cell) is not None:
         return "arrow"
     if thin and stroke <= 0.25 and 1.2 <= L <= 4.0 and 0.4 <= W <= 1.6 and fill <= 0.75:
         return "text"
@@ -53,8 +67,8 @@ def kind(part, cell):
     return None
 
 
-def _holed(part):
-    return bool(part.holes) and part.holes[0] > ARROW_HOLE
+def _holed(part, k=1.0):
+    return bool(part.holes) and part.holes[0] > ARROW_HOLE * max(k, 1.0) ** 2
 
 
 def _outline(part, cell):
@@ -96,13 +110,14 @@ def arrow_class(part, cell):
     if (np.abs(v[tail]) <= spread / 2 + 2 * cell[0]).mean() < IN_SHAFT:
         return None                      # no single shaft: lines or a kerb glued on
     px = cell[0] * cell[1]
+    k = _scale(part)
     head = u > 0
-    left = v[head].max(initial=0.0) > TURN_REACH and (head & (v > NEAR_AXIS)).sum() * px >= BRANCH
-    right = -v[head].min(initial=0.0) > TURN_REACH and \
-        (head & (v < -NEAR_AXIS)).sum() * px >= BRANCH
+    reach, near, branch = TURN_REACH * k, NEAR_AXIS * k, BRANCH * k * k
+    left = v[head].max(initial=0.0) > reach and (head & (v > near)).sum() * px >= branch
+    right = -v[head].min(initial=0.0) > reach and (head & (v < -near)).sum() * px >= branch
     if left and right:
         return class_id("left_right_arrow")
-    if not _central_head(u, v, spread):
+    if not _central_head(u, v, spread, k):
         return None
     if left:
         return class_id("straight_left_arrow")
@@ -111,21 +126,29 @@ def arrow_class(part, cell):
     return class_id("straight_arrow")
 
 
-def _central_head(u, v, shaft):
+def _scale(part):
+    """An arrow's proportions relative to the REFERENCE_ARROW's: its length over that, for
+    shorter arrows (longer ones keep the reference's, which already reach past any straight
+    head: a glued part's length says nothing about its head)."""
+    return float(np.clip(part.length / REFERENCE_ARROW, ARROW_LENGTH[0] / REFERENCE_ARROW,
+                         1.0))
+
+
+def _central_head(u, v, shaft, k=1.0):
     """A head on the axis: a triangle, wide at its base behind the tip, narrow at the tip,
     its barbs reaching out on both sides of the shaft (a blob hanging off one side of a kerb
-    strip is no head)."""
-    near = np.abs(v) <= NEAR_AXIS
+    strip is no head). Lengths scale by `k` (the arrow's length over REFERENCE_ARROW)."""
+    near = np.abs(v) <= NEAR_AXIS * k
     tip = u.max()
-    base = v[near & (u < tip - 0.4) & (u >= tip - HEAD_REACH)]
-    point = v[near & (u >= tip - 0.3)]
+    base = v[near & (u < tip - HEAD_BASE * k) & (u >= tip - HEAD_REACH * k)]
+    point = v[near & (u >= tip - HEAD_POINT * k)]
     if base.size == 0 or point.size == 0:
         return False
     widest = float(np.ptp(base))
-    return (widest >= max(HEAD_RATIO * shaft, shaft + HEAD_MARGIN)
-            and min(base.max(), -base.min()) >= shaft / 2 + BARB
+    return (widest >= max(HEAD_RATIO * shaft, shaft + HEAD_MARGIN * min(k, 1.0))
+            and min(base.max(), -base.min()) >= shaft / 2 + BARB * min(k, 1.0)
             and float(np.ptp(point)) <= 0.6 * widest
-            and abs(float(np.median(point))) < CENTRAL_TIP)
+            and abs(float(np.median(point))) < CENTRAL_TIP * k)
 
 
 def _frame(pts, centre, axis):

@@ -320,3 +320,16 @@ def test_a_turn_arrow_whose_branch_touches_the_lane_line_is_found(cell):
     truth = burn(_grid(cell, (25.0, 5.0)), [(arrow, 1)]) > 0
     found = classes == class_id("straight_left_arrow")
     assert (found & truth).sum() / (found | truth).sum() > 0.75
+
+
+@pytest.mark.parametrize("gap", [0.12, 0.18])
+def test_a_worn_arrow_in_two_pieces_is_one_arrow(gap):
+    """Paint worn off across the shaft leaves a tail bar and a head with a stub of shaft:
+    neither is an arrow, together they are one, and both pieces take its class."""
+    planes, shaft, head = _road_with_arrow((250, 500))
+    planes[:, shaft | head] = 220.0
+    cut = int(round(gap / 0.02))
+    planes[:, :, 300:300 + cut] = 100.0
+    classes = _segment(planes)
+    paint = (shaft | head) & ~((np.arange(500) >= 300) & (np.arange(500) < 300 + cut))
+    assert (classes[paint] == class_id("straight_arrow")).mean() > 0.9

@@ -129,3 +129,39 @@ def test_an_arrow_inside_a_crossing_is_a_broken_stripe():
         names[x] = sorted(m.class_id for m in classify(_parts(mask.astype(bool)), CELL))
     assert names[13.0] == [class_id("straight_arrow"), class_id("pedestrian_crossing")]
     assert names[6.0] == [class_id("pedestrian_crossing")]
+
+
+def _drawn_arrow(make, spec):
+    """The part of arrow `make(spec=spec)` burnt at 2 cm, turned 17° off the grid."""
+    from shapely import affinity
+
+    from semantic_registration.core.geom_raster import burn
+    from semantic_registration.core.raster_io import Grid
+
+    geom = affinity.translate(affinity.rotate(make(spec=spec), 17.0, origin=(0, 0)), 5, -5)
+    mask = burn(Grid(0.0, 0.0, CELL[0], CELL[1], 500, 500), [(geom, 1)]) > 0
+    return max(_parts(mask), key=lambda p: p.area)
+
+
+def test_arrows_of_every_family_are_found():
+    """Straight and straight+turn arrows of the three head families (triangle, barbed,
+    slender) at sizes the standards span (3-5 m, shafts 0.15-0.25 m, heads 0.6-0.9 m):
+    most are arrows of their class; before the arrow gate read the standards' ranges, thin
+    shafts (0.15 m) were text and arrows under 2.5 m nothing."""
+    from semantic_registration.core.synthetic import shapes as drawn
+
+    right, total = 0, 0
+    for head in ("triangle", "barbed", "slender"):
+        hits = 0
+        for length, shaft, width in ((2.4, 0.15, 0.6), (3.0, 0.15, 0.6), (3.0, 0.25, 0.9),
+                                     (5.0, 0.15, 0.9), (5.0, 0.25, 0.6)):
+            spec = drawn.ArrowSpec(length=length, shaft_w=shaft, head_w=width,
+                                   head_l=0.35 * length, head=head)
+            for name in ("straight_arrow", "straight_left_arrow", "straight_right_arrow"):
+                p = _drawn_arrow(getattr(drawn, name), spec)
+                ok = kind(p, CELL) == "arrow" and arrow_class(p, CELL) == class_id(name)
+                hits += ok
+                total += 1
+        assert hits >= 8, head              # of 15 per family
+        right += hits
+    assert right / total >= 0.7
