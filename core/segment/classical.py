@@ -61,7 +61,11 @@ LINE_RUN = 1.0           # m: the straight run that tells a line from what touch
 INTENSITY_EDGE = 0.5    # edge level in intensity rasters (see ClassicalSegmenter)
 BOX_DEPTH = 0.5          # m: the inside of a box reaches this far from its outline
 FLECK_REACH = 0.5        # m: the road around a pixel whose tint tells a sun fleck
-BODY_WIDTH = 0.8         # m: brighter than sunlit road and this wide is a body, no paint
+BODY_WIDTH = 0.8         # m: brighter than sunlit road and this wide is a body, no paint:
+                         # wider than a bar (0.6 m) and than the square that fits in the
+                         # widest arrow head (1.2 m × 1.5-2.5 m: 0.67-0.81 m), narrower
+                         # than a car (bench_segment, randomized: 1.0 m lets 3 % more
+                         # false positives through)
 BODY_RIM = 0.1           # m around a body that its rim takes
 JOIN_GAP = 0.2           # m: pieces of an arrow a shadow's edge broke apart, or worn paint
                          # cut across its shaft, are this close

@@ -10,8 +10,9 @@ ground farther off dilutes the shade's tint. Sunlit paint beside a shadow is war
 fleck is at most as bright as sunlit road, and paint is brighter.
 
 White cars are brighter than sunlit road too, and their rims and roof bars pass the top-hat
-like paint, gluing a car to the arrow it stands on. Nothing painted is wider than half a
-metre, so what stays brighter than sunlit road through an opening wider than that is a body
+like paint, gluing a car to the arrow it stands on. No solid paint holds a square wider than
+about 0.8 m (a 0.6 m bar, the widest arrow head), so what stays brighter than sunlit road
+through a wider opening (the caller's BODY_WIDTH) is a body
 (a car, a light roof or pavement), and its white pixels and those at its rim are no paint.
 """
 import cv2

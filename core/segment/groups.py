@@ -4,8 +4,11 @@ import math
 
 import numpy as np
 
+from .standards import STRIPE_PITCH
+
 ANGLE_TOL = math.radians(10.0)     # stripes of one crossing are parallel to this
 LINE_ANGLE_TOL = math.radians(3.0)
+DIGIT_GAP = 0.2          # of a digit's height: the widest gap between two digits of a number
 
 
 def angle_diff(a, b):
@@ -24,12 +27,16 @@ def stripe_groups(bars, min_members=3):
         d = np.subtract(b.centre, a.centre)
         along, across = abs(d @ a.axis), abs(d @ a.normal)
         w = (a.width + b.width) / 2
-        return along < 0.5 * max(a.length, b.length) and 1.2 * w <= across <= max(4 * w, 1.5)
+        return along < 0.5 * max(a.length, b.length) and \
+            1.2 * w <= across <= max(4 * w, STRIPE_PITCH[1])
     return _groups(bars, linked, min_members)
 
 
 def square_groups(squares, min_members=3):
-    """Groups of similar squares in rows (a bicycle crossing's two rows make one group)."""
+    """Groups of similar squares in rows (a bicycle crossing's two rows make one group).
+    Rows up to 4.5 sizes apart (1.8 m for 0.4 m squares) are linked: linking rows as far
+    apart as some standards paint them (SQUARE_ROWS, 3 m) groups stray squares into crossings
+    (bench_segment, randomized scenes: ortho false positives 25 % → 29 %)."""
     def linked(a, b):
         if not 0.6 <= a.length / b.length <= 1.6:
             return False
@@ -45,7 +52,7 @@ def text_rows(chars, min_members=2):
             return False
         d = np.subtract(b.centre, a.centre)
         return abs(d @ a.axis) <= 0.4 * a.length and \
-            abs(d @ a.normal) <= 2 * max(a.width, b.width) + 0.3
+            abs(d @ a.normal) <= 2 * max(a.width, b.width) + DIGIT_GAP * a.length
     return _groups(chars, linked, min_members)
 
 

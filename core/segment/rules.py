@@ -20,11 +20,15 @@ from ..classes import class_id
 from .groups import (ANGLE_TOL, angle_diff, double_lines, line_chains, square_groups,
                      stripe_groups, text_rows)
 from .shapes import arrow_class, kind
+from .standards import DASH_GAP, DASH_LENGTH, STOP_LENGTH
 
-LONG_LINE = 6.0          # m: a line at least this long is a continuous line
-DASH_MIN = 1.5           # m: the shortest whole lane dash (Taiwan 4 m; France 3 m)
-STOP = (2.5, 15.0)       # m: length of a stop line (a lane at least, a carriageway at most)
-CHAIN_GAP = 12.0         # m: pieces of one line (or dashes of one lane line) are this close
+LONG_LINE = DASH_LENGTH[1] + 0.5    # m: longer than any dash (6 m motorway dashes) with
+                         # its blur: a continuous line (at 6 m, the demo's dashed lanes in
+                         # intensity gain 0.04 IoU, but motorway dashes become edge lines)
+DASH_MIN = 1.5           # m: the shortest whole lane dash counted (standards go to 1 m, but
+                         # pieces that short are mostly what occluders leave of a line)
+STOP = STOP_LENGTH       # m: length of a stop line (a lane at least, a carriageway at most)
+CHAIN_GAP = DASH_GAP[1]  # m: pieces of one line (or dashes of one lane line) are this close
 DASH_SPREAD = 0.25       # dashes of one line differ in length by less than this share
 CONTEXT = 10.0           # m: a stop line or an arrow has a line or crossing this close
 ACROSS = np.radians(60.0)  # at least this far off parallel counts as across

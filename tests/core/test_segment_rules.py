@@ -165,3 +165,13 @@ def test_arrows_of_every_family_are_found():
         assert hits >= 8, head              # of 15 per family
         right += hits
     assert right / total >= 0.7
+
+
+def test_six_metre_motorway_dashes_are_a_dashed_lane():
+    """Dashes as long as a motorway's (6 m, 12 m gaps; measured a pixel longer) are dashes,
+    not pieces of a continuous line."""
+    mask = np.zeros((_px(1), _px(44)), np.uint8)
+    for x0 in (1.0, 19.0, 37.0):
+        cv2.rectangle(mask, (_px(x0), _px(0.42)), (_px(x0 + 6.0), _px(0.57)), 1, -1)
+    names = {m.class_id for m in classify(_parts(mask), CELL)}
+    assert names == {class_id("dashed_lane")}
