@@ -72,17 +72,21 @@ def double_lines(lines):
     return pairs
 
 
+def collinear(a, b, max_gap):
+    """True if parts `a` and `b` lie on one axis with a gap of at most `max_gap` m."""
+    if angle_diff(a.angle, b.angle) > LINE_ANGLE_TOL * 2:
+        return False
+    longer = a if a.length >= b.length else b
+    d = np.subtract(b.centre, a.centre)
+    if abs(d @ longer.normal) > 0.1 + (a.width + b.width) / 2:
+        return False
+    return abs(d @ longer.axis) - (a.length + b.length) / 2 <= max_gap
+
+
 def line_chains(lines, max_gap):
     """Groups of lines on one axis with gaps of at most `max_gap` m (single lines included)."""
-    def linked(a, b):
-        if angle_diff(a.angle, b.angle) > LINE_ANGLE_TOL * 2:
-            return False
-        longer = a if a.length >= b.length else b
-        d = np.subtract(b.centre, a.centre)
-        if abs(d @ longer.normal) > 0.1 + (a.width + b.width) / 2:
-            return False
-        return abs(d @ longer.axis) - (a.length + b.length) / 2 <= max_gap
-    return _groups(lines, linked, 1, reach=lambda it: it.length / 2 + max_gap)
+    return _groups(lines, lambda a, b: collinear(a, b, max_gap), 1,
+                   reach=lambda it: it.length / 2 + max_gap)
 
 
 def _overlap(a, b, shift):

@@ -17,8 +17,8 @@ from shapely import affinity
 from shapely.geometry import box
 
 from ..classes import class_id
-from .groups import (ANGLE_TOL, angle_diff, double_lines, line_chains, square_groups,
-                     stripe_groups, text_rows)
+from .groups import (ANGLE_TOL, angle_diff, collinear, double_lines, line_chains,
+                     square_groups, stripe_groups, text_rows)
 from .shapes import arrow_class, kind
 from .standards import DASH_GAP, DASH_LENGTH, STOP_LENGTH
 
@@ -58,10 +58,12 @@ def classify(parts, cell, bare=None):
                 for g in _members(by_kind["square"], square_groups)]
     crossings, bars = _crossings(by_kind["bar"])
     context += crossings + _lines(by_kind["line"], lambda p: _ends_bare(p, bare, cell))
-    # lane lines end at a stop line and crossing stripes run across it
+    # lane lines end at a stop line and crossing stripes run across it; a bar on the axis of
+    # a line is that line drawn fat (an edge line merged with its kerb at coarse cells)
     stops = _near([_marking(class_id("stop_line"), [b], b.fill) for b in bars
-                   if STOP[0] <= b.length <= STOP[1]], [m for m in context if m.class_id != ZONE],
-                  across=True)
+                   if STOP[0] <= b.length <= STOP[1]
+                   and not any(collinear(b, q, CHAIN_GAP) for q in by_kind["line"])],
+                  [m for m in context if m.class_id != ZONE], across=True)
     # an arrow stands in a lane: not inside a crossing (a stripe's broken end), nor hugging
     # a line (a kerb strip with a blob stuck on)
     inside = shapely.MultiPolygon([_rect(b) for m in crossings for b in m.parts]).convex_hull \

@@ -175,3 +175,19 @@ def test_six_metre_motorway_dashes_are_a_dashed_lane():
         cv2.rectangle(mask, (_px(x0), _px(0.42)), (_px(x0 + 6.0), _px(0.57)), 1, -1)
     names = {m.class_id for m in classify(_parts(mask), CELL)}
     assert names == {class_id("dashed_lane")}
+
+
+def test_a_bar_on_the_axis_of_a_line_is_no_stop_line():
+    """At coarse cells an edge line merges with the kerb beside it into a bar between two
+    crossings; lane lines run into it as they would into a stop line, but it carries on a
+    line's axis: the line drawn fat, no stop line. The same bar off that axis is one."""
+    def scene(bar_y):
+        mask = np.zeros((_px(8), _px(20)), np.uint8)
+        cv2.rectangle(mask, (_px(1), _px(1.92)), (_px(9), _px(2.07)), 1, -1)      # the line
+        cv2.rectangle(mask, (_px(10), _px(bar_y - 0.22)), (_px(14), _px(bar_y + 0.22)), 1, -1)
+        for x in (10.5, 12.0, 13.5):                  # lane lines ending at the bar
+            cv2.rectangle(mask, (_px(x), _px(bar_y + 0.4)), (_px(x + 0.15), _px(bar_y + 3.4)),
+                          1, -1)
+        return {m.class_id for m in classify(_parts(mask), CELL)}
+    assert class_id("stop_line") not in scene(2.0)
+    assert class_id("stop_line") in scene(3.5)
