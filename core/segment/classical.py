@@ -41,10 +41,11 @@ import cv2
 import numpy as np
 
 from .colour import not_paint, paint_hue
-from .extract import brightness, contrast_scale, paint_mask
+from .extract import EDGE_KEEP, brightness, contrast_scale, paint_mask, undo_max_filter
 from .parts import find_parts, measure
 from .rules import classify
-from .shapes import BAR_STROKE, BIG_HOLE, kind
+from .shapes import BAR_STROKE, BIG_HOLE, SHAFT_MAX, kind
+from .standards import ARROW_MAX, LINE_WIDTH
 
 HALO_M = 8.0             # m of context around a window's core: the largest marking fits
 MIN_AREA = 0.02          # m²: smaller specks are noise
@@ -57,24 +58,33 @@ SPLIT_WIDTH = 0.32       # m: opening diameter separating wide bars from thin li
 ZONE_REACH = 0.35        # m: outline pixels of a box lie this close to its hole
 LINE_SHARE, BAR_SHARE = 0.5, 0.9   # of a part that is a line (a bar) with bits stuck on
 LINE_RUN = 1.0           # m: the straight run that tells a line from what touches it
-INTENSITY_EDGE = 0.75    # edge level in intensity rasters (see ClassicalSegmenter)
-EDGE_BAND = 2            # px either side of the detected edge that refinement may move
+INTENSITY_EDGE = 0.5    # edge level in intensity rasters (see ClassicalSegmenter)
 BOX_DEPTH = 0.5          # m: the inside of a box reaches this far from its outline
 FLECK_REACH = 0.5        # m: the road around a pixel whose tint tells a sun fleck
-BODY_WIDTH = 0.8         # m: brighter than sunlit road and this wide is a body, no paint
+BODY_WIDTH = 0.8         # m: brighter than sunlit road and this wide is a body, no paint:
+                         # wider than a bar (0.6 m) and than the square that fits in the
+                         # widest arrow head (1.2 m × 1.5-2.5 m: 0.67-0.81 m), narrower
+                         # than a car (bench_segment, randomized: 1.0 m lets 3 % more
+                         # false positives through)
 BODY_RIM = 0.1           # m around a body that its rim takes
-JOIN_GAP = 0.1           # m: pieces of an arrow a shadow's edge broke apart are this close
-JOINABLE = (None, "bar", "line")   # kinds of part an arrow may be broken into
+JOIN_GAP = 0.2           # m: pieces of an arrow a shadow's edge broke apart, or worn paint
+                         # cut across its shaft, are this close
+JOINABLE = (None, "bar", "line", "arrow")   # kinds of part an arrow may be broken into (the
+                         # head with a stub of shaft is an arrow already)
+LONG_RUN = ARROW_MAX     # m: a straight run longer than any arrow is a line
+RUN_TILTS = np.radians([-0.4, 0.0, 0.4])   # around each line's direction, for the run
+SYMBOLS = ("arrow", "bar", "zone", "square")   # what a line may be split off for
 
 
 class ClassicalSegmenter:
     """Callable on a window: (planes, valid) → (classes, instances, table)."""
 
-    def __init__(self, cell, sensor="ortho"):
+    def __init__(self, cell, sensor="ortho", max_filter=0):
         self.cell = cell
         self.halo = int(math.ceil(HALO_M / min(cell)))
-        # the rasterizer's maximum filter (3 px by default) fattens marks by a pixel a side:
-        # their edge in an intensity raster lies higher up the step
+        # the rasterizer's maximum filter (3 px by default) fattens marks by a pixel a side,
+        # a line's width at 10 cm cells: undone before anything is measured
+        self.max_filter = max_filter
         self.edge_level = INTENSITY_EDGE if sensor == "intensity" else 0.5
         # an ortho's edge cuts through roofs and yards, whose strips along it would pass for
         # lines; an intensity raster ends on the road, where squares beyond its edge only
@@ -83,6 +93,7 @@ class ClassicalSegmenter:
 
     def __call__(self, planes, valid):
         cell = self.cell
+        planes = undo_max_filter(planes, valid, self.max_filter)
         hue = paint_hue(planes)
         reach = int(round(FLECK_REACH / min(cell)))
         body = (int(round(BODY_WIDTH / min(cell))) | 1, max(1, int(round(BODY_RIM / min(cell)))))
@@ -101,7 +112,7 @@ class ClassicalSegmenter:
         markings = classify(parts, cell, bare)
         for m in markings:
             for p in m.parts:
-                _refine_edge(p, contrast, self.edge_level)
+                _refine_edge(p, contrast, self.edge_level, min(cell))
         return _rasterise(markings, mask.shape)
 
 
@@ -118,7 +129,8 @@ def _decompose(part, logb, hue, cell, depth=5):
     shape by its outlines and widths; measure the pieces again."""
     pieces = _split_colours(part, hue)
     if not pieces and depth > 0 and kind(part, cell) is None:
-        pieces = _split_box(part, cell) or _split_widths(part, cell) or _split_line(part, cell)
+        pieces = _split_long_line(part, logb, hue, cell) or _split_box(part, cell) or \
+            _split_widths(part, cell) or _split_line(part, cell)
     if not pieces or depth == 0:
         return [part]
     out = []
@@ -129,9 +141,10 @@ def _decompose(part, logb, hue, cell, depth=5):
 
 
 def _join_arrows(parts, shape, logb, hue, cell):
-    """Pairs of parts of a JOINABLE kind (no marking shape, a bar, a line) within JOIN_GAP of
-    each other, joined where together they make an arrow: a shadow's soft edge across an
-    arrow can break off its head, leaving a bar (the shaft) and a triangle."""
+    """Pairs of parts of a JOINABLE kind (no marking shape, a bar, a line, an arrow) within
+    JOIN_GAP of each other, joined where together they make an arrow: a shadow's soft edge
+    across an arrow can break off its head, leaving a bar (the shaft) and a triangle, and
+    paint worn off across the shaft leaves a bar and a shorter arrow (two arrows stay two)."""
     loose = sorted((i for i, p in enumerate(parts) if kind(p, cell) in JOINABLE),
                    key=lambda i: -parts[i].area)
     canvas = np.zeros(shape, np.int32)
@@ -152,12 +165,36 @@ def _join_arrows(parts, shape, logb, hue, cell):
         for j in np.unique(canvas[a0:a0 + local.shape[0], b0:b0 + local.shape[1]][reach]) - 1:
             if j < 0 or j == i or j in used:
                 continue
+            if not _may_join(parts[i], parts[j], cell):
+                continue
             whole = _union(parts[i], parts[j], logb, hue, cell)
-            if kind(whole, cell) == "arrow":
+            if kind(whole, cell) == "arrow" and _extends(whole, parts[i], parts[j], cell):
                 joined.append(whole)
                 used.update((i, j))
                 break
     return [p for i, p in enumerate(parts) if i not in used] + joined
+
+
+def _may_join(a, b, cell):
+    """Two arrows stay two; an arrow joins only a strip no wider than a shaft (its tail
+    worn off), not a car's rim or a blob beside it."""
+    kinds = (kind(a, cell), kind(b, cell))
+    if kinds == ("arrow", "arrow"):
+        return False
+    if "arrow" in kinds:
+        other = b if kinds[0] == "arrow" else a
+        return other.width <= SHAFT_MAX
+    return True
+
+
+def _extends(whole, a, b, cell):
+    """True unless an arrow joined a strip that does not carry it on along its axis (the
+    whole is then hardly longer than the arrow)."""
+    arrows = [p for p in (a, b) if kind(p, cell) == "arrow"]
+    if not arrows:
+        return True
+    other = b if arrows[0] is a else a
+    return whole.length >= arrows[0].length + 0.8 * other.length
 
 
 def _union(a, b, logb, hue, cell):
@@ -239,6 +276,62 @@ def _split_line(part, cell):
     return _components(line, part.box) + _components(rest, part.box)
 
 
+def _split_long_line(part, logb, hue, cell):
+    """Lines longer than any arrow apart from the symbols they touch: at coarse cells (or
+    where a turn arrow's branch reaches the lane line) arrows, stop lines and boxes merge
+    with the lines beside them, and splitting by width would cut the arrows into heads and
+    shafts. Only when a SYMBOLS shape is freed: a kerb along a line would otherwise come out
+    as one more line."""
+    n = int(round(LONG_RUN / min(cell)))
+    if part.length < LONG_RUN:
+        return None
+    mask = part.mask.astype(np.uint8)
+    line = np.zeros(mask.shape, bool)
+    for angle in _long_directions(mask, n):
+        for tilt in RUN_TILTS:
+            line |= _run_along(mask, angle + tilt, n)
+    # slivers along the run (a kerb's rim, a ragged edge) stay with the line, or they would
+    # come out as rows of short lines
+    r = max(1, int(round(LINE_WIDTH[1] / 2 / min(cell))))
+    disk = cv2.getStructuringElement(cv2.MORPH_ELLIPSE, (2 * r + 1,) * 2)
+    line = part.mask & (cv2.dilate(line.astype(np.uint8), disk) > 0)
+    rest = _components(part.mask & ~(cv2.dilate(line.astype(np.uint8), np.ones((3, 3),
+                                                                             np.uint8)) > 0),
+                       part.box)
+    if not line.any() or not any(kind(measure(crop, box, logb, hue, cell), cell) in SYMBOLS
+                                 for crop, box in rest if crop.sum() * cell[0] * cell[1]
+                                 >= MIN_AREA):
+        return None
+    return _components(line, part.box) + rest
+
+
+def _long_directions(mask, n):
+    """Directions (rad, map orientation, in [0, π)) of the straight runs of at least `n` px
+    in `mask` (a glued corner of an intersection holds lines both ways), 1° apart."""
+    segments = cv2.HoughLinesP(mask * 255, 1, np.pi / 720, max(10, n // 2), minLineLength=n,
+                               maxLineGap=2)
+    if segments is None:
+        return []
+    x1, y1, x2, y2 = segments[:, 0, :].T.astype(float)
+    angles = np.sort(np.arctan2(y1 - y2, x2 - x1) % np.pi)    # rows run south
+    keep = np.concatenate([[True], np.diff(angles) > np.radians(1.0)])
+    return list(angles[keep])
+
+
+def _run_along(mask, angle, n):
+    """Pixels of `mask` on straight runs of `n` px in direction `angle` (map orientation):
+    an opening by a line, done on the mask turned so that the line is a row."""
+    rows, cols = mask.shape
+    side = int(math.ceil(math.hypot(rows, cols))) + 2
+    turn = cv2.getRotationMatrix2D((cols / 2, rows / 2), -math.degrees(angle), 1.0)
+    turn[:, 2] += ((side - cols) / 2, (side - rows) / 2)
+    turned = cv2.warpAffine(mask, turn, (side, side), flags=cv2.INTER_NEAREST)
+    opened = cv2.morphologyEx(turned, cv2.MORPH_OPEN, np.ones((1, n), np.uint8))
+    back = cv2.warpAffine(opened, turn, (cols, rows),
+                          flags=cv2.INTER_NEAREST | cv2.WARP_INVERSE_MAP)
+    return (back > 0) & (mask > 0)
+
+
 def _components(mask, box):
     """(crop, box) of each 8-connected component of `mask` (a crop placed at `box`)."""
     n, labels, stats, _ = cv2.connectedComponentsWithStats(mask.astype(np.uint8),
@@ -250,15 +343,15 @@ def _components(mask, box):
     return out
 
 
-def _refine_edge(part, contrast, level):
+def _refine_edge(part, contrast, level, cell):
     """Move the part's edge to where the brightness is `level` of the way from the
     background to the part's own (0.5: the edge of a blurred step).
 
     Detection thresholds sit low to catch worn paint, which leaves the mask a little fat;
-    pixels well inside keep their place, so worn patches stay filled.
+    pixels deeper inside than EDGE_KEEP keep their place, so worn patches stay filled.
     """
     c0, r0, w, h = part.box
-    pad = EDGE_BAND
+    pad = max(1, int(round(EDGE_KEEP / cell)))
     a0, b0 = max(0, r0 - pad), max(0, c0 - pad)
     a1, b1 = min(contrast.shape[0], r0 + h + pad), min(contrast.shape[1], c0 + w + pad)
     local = np.zeros((a1 - a0, b1 - b0), np.uint8)

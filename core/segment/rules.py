@@ -17,14 +17,18 @@ from shapely import affinity
 from shapely.geometry import box
 
 from ..classes import class_id
-from .groups import (ANGLE_TOL, angle_diff, double_lines, line_chains, square_groups,
-                     stripe_groups, text_rows)
+from .groups import (ANGLE_TOL, angle_diff, collinear, double_lines, line_chains,
+                     square_groups, stripe_groups, text_rows)
 from .shapes import arrow_class, kind
+from .standards import DASH_GAP, DASH_LENGTH, STOP_LENGTH
 
-LONG_LINE = 6.0          # m: a line at least this long is a continuous line
-DASH_MIN = 1.5           # m: the shortest whole lane dash (Taiwan 4 m; France 3 m)
-STOP = (2.5, 15.0)       # m: length of a stop line (a lane at least, a carriageway at most)
-CHAIN_GAP = 12.0         # m: pieces of one line (or dashes of one lane line) are this close
+LONG_LINE = DASH_LENGTH[1] + 0.5    # m: longer than any dash (6 m motorway dashes) with
+                         # its blur: a continuous line (at 6 m, the demo's dashed lanes in
+                         # intensity gain 0.04 IoU, but motorway dashes become edge lines)
+DASH_MIN = 1.5           # m: the shortest whole lane dash counted (standards go to 1 m, but
+                         # pieces that short are mostly what occluders leave of a line)
+STOP = STOP_LENGTH       # m: length of a stop line (a lane at least, a carriageway at most)
+CHAIN_GAP = DASH_GAP[1]  # m: pieces of one line (or dashes of one lane line) are this close
 DASH_SPREAD = 0.25       # dashes of one line differ in length by less than this share
 CONTEXT = 10.0           # m: a stop line or an arrow has a line or crossing this close
 ACROSS = np.radians(60.0)  # at least this far off parallel counts as across
@@ -54,10 +58,12 @@ def classify(parts, cell, bare=None):
                 for g in _members(by_kind["square"], square_groups)]
     crossings, bars = _crossings(by_kind["bar"])
     context += crossings + _lines(by_kind["line"], lambda p: _ends_bare(p, bare, cell))
-    # lane lines end at a stop line and crossing stripes run across it
+    # lane lines end at a stop line and crossing stripes run across it; a bar on the axis of
+    # a line is that line drawn fat (an edge line merged with its kerb at coarse cells)
     stops = _near([_marking(class_id("stop_line"), [b], b.fill) for b in bars
-                   if STOP[0] <= b.length <= STOP[1]], [m for m in context if m.class_id != ZONE],
-                  across=True)
+                   if STOP[0] <= b.length <= STOP[1]
+                   and not any(collinear(b, q, CHAIN_GAP) for q in by_kind["line"])],
+                  [m for m in context if m.class_id != ZONE], across=True)
     # an arrow stands in a lane: not inside a crossing (a stripe's broken end), nor hugging
     # a line (a kerb strip with a blob stuck on)
     inside = shapely.MultiPolygon([_rect(b) for m in crossings for b in m.parts]).convex_hull \
