@@ -204,7 +204,8 @@ def _roof_clutter(lot, side, rng, sun):
     y_lo, y_hi = sorted((near_y, near_y + side * 14.0))
 
     def spot(margin):
-        return rng.uniform(xa + margin, xb - margin), rng.uniform(y_lo + margin, y_hi - margin)
+        # a roof narrower than twice the margin takes its objects on its middle line
+        return (rng.uniform(*_inside(xa, xb, margin)), rng.uniform(*_inside(y_lo, y_hi, margin)))
 
     if xb - xa > 6.0 and rng.random() < 0.6:
         x, y = spot(2.0)
@@ -217,6 +218,11 @@ def _roof_clutter(lot, side, rng, sun):
     for _ in range(rng.integers(0, 4)):
         x, y = spot(0.8)
         _roof_object(lot, box(x - 0.45, y - 0.3, x + 0.45, y + 0.3), 0.6, (198, 198, 194), sun)
+
+
+def _inside(lo, hi, margin):
+    """(low, high) of the span `margin` inside lo..hi, or its middle when it is narrower."""
+    return (lo + margin, hi - margin) if hi - lo >= 2 * margin else ((lo + hi) / 2,) * 2
 
 
 def _scaled(rgb, factor):
