@@ -7,7 +7,7 @@ from shapely.geometry import Point
 
 from semantic_registration.core.apply import (apply_to_las, apply_to_raster, apply_to_vector,
                                               pdal_matrix)
-from semantic_registration.core.errors import EstimationError, InputError
+from semantic_registration.core.errors import InputError, RefusedError
 from semantic_registration.core.filter import filter_matches, require_matches
 from semantic_registration.core.matches import Matches, read_matches, write_matches
 from semantic_registration.core.raster_io import crs_wkt
@@ -48,10 +48,18 @@ def test_prior_and_poor_class_reasons():
     assert r.reason[100] == "prior" and r.reason[101] == "poor_class"
 
 
-def test_too_few_matches_error_names_counts_and_advice():
+def test_too_few_matches_error_names_counts_and_the_main_cause():
     r = filter_matches(_matches(n=30, outliers=28), threshold=0.05)
-    with pytest.raises(EstimationError, match=r"only \d+ of 30 matches survived.*RANSAC"):
+    with pytest.raises(RefusedError, match=r"only \d+ of 30 matches survived.*'semantic': 20.*"
+                                          r"Most likely the classes at the two ends disagree"):
         require_matches(r, 10)
+    m = _matches(n=60, outliers=58)
+    m.dst_class = m.src_class.copy()                  # now RANSAC rejects most
+    with pytest.raises(RefusedError, match=r"Most likely the matches agree on no one "
+                                          r"transform: raise the RANSAC threshold \(THRESHOLD"):
+        require_matches(filter_matches(m, threshold=0.05), 10)
+    with pytest.raises(RefusedError, match="no matches were found.*MATCH_ON=original"):
+        require_matches(filter_matches(_matches(n=0, outliers=0)), 6)
 
 
 def test_match_layer_round_trip(tmp_path):
