@@ -127,9 +127,9 @@ def require_matches(result, minimum):
     if c["kept"] >= minimum:
         return
     by_reason = c["by_reason"]
-    if c["total"] == 0:
-        cause = ("no matches were found: the two rasters show no features the matcher can "
-                 "pair; check that both show the same markings (the semantic rasters), or "
+    if not by_reason:
+        cause = ("too few matches were found: the two rasters show few features the matcher "
+                 "can pair; check that both show the same markings (the semantic rasters), or "
                  "match the original rasters (MATCH_ON=original)")
     else:
         cause = ADVICE[max(by_reason, key=by_reason.get)]

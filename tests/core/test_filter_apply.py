@@ -58,8 +58,11 @@ def test_too_few_matches_error_names_counts_and_the_main_cause():
     with pytest.raises(RefusedError, match=r"Most likely the matches agree on no one "
                                           r"transform: raise the RANSAC threshold \(THRESHOLD"):
         require_matches(filter_matches(m, threshold=0.05), 10)
-    with pytest.raises(RefusedError, match="no matches were found.*MATCH_ON=original"):
-        require_matches(filter_matches(_matches(n=0, outliers=0)), 6)
+    for n in (0, 3):            # none found, or a few that all survive
+        few = _matches(n=n, outliers=0)
+        few.dst_class = few.src_class.copy()
+        with pytest.raises(RefusedError, match="too few matches were found.*MATCH_ON=original"):
+            require_matches(filter_matches(few), 6)
 
 
 def test_match_layer_round_trip(tmp_path):
