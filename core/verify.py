@@ -72,9 +72,13 @@ def _judge(b):
     failed, doubts = [], []
     agreement = b["agreement"]["overall"]
     if b["departure_m"] > b["tolerance_m"]:
-        failed.append(f"the transform departs by {b['departure_m']:.2f} m from the alignment "
-                      "all the markings of the overlap agree on: the matches locked onto a "
-                      "repeated pattern or a wrong rotation")
+        said = (f"the transform departs by {b['departure_m']:.2f} m from the alignment all the "
+                "markings of the overlap agree on")
+        if b["prior_edge"]:     # the search was held back by the prior: it cannot refute
+            doubts.append(f"{said} within the prior")
+        else:
+            failed.append(f"{said}: the matches locked onto a repeated pattern or a wrong "
+                          "rotation")
     if b["best_alignment_agreement"] > 0 and \
             agreement < FAIL_RELATIVE * b["best_alignment_agreement"]:
         failed.append(f"the markings agree less under the transform ({agreement:.2f}) than "

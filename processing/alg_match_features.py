@@ -67,10 +67,10 @@ class MatchFeaturesAlgorithm(SemregAlgorithm):
           "Least overlap of neighbouring windows, so markings on a window edge are matched "
           "whole in one of them. Less than half the window.")
         p(QgsProcessingParameterNumber("MAX_OFFSET", self.tr("Largest expected offset (m)"),
-                                       Number.Double, 3.0, minValue=0.0),
+                                       Number.Double, 3.0, minValue=0.01),
           "The point cloud's largest shift at the centre of its data: the alignment is "
           "searched within it, and a match farther than this from where the alignment puts "
-          "it is dropped, however good its score. 0 turns the limit off.")
+          "it is dropped, however good its score.")
         p(QgsProcessingParameterNumber("MAX_ROTATION", self.tr("Largest rotation (°)"),
                                        Number.Double, 30.0, minValue=0.0, maxValue=90.0),
           "The alignment is searched over target rotations up to ± this angle about the "
@@ -131,7 +131,7 @@ class MatchFeaturesAlgorithm(SemregAlgorithm):
             cell_size=number("CELL_SIZE"),
             window=self.parameterAsInt(parameters, "WINDOW", context),
             overlap=self.parameterAsInt(parameters, "OVERLAP", context),
-            max_offset=number("MAX_OFFSET") or None,
+            max_offset=self.parameterAsDouble(parameters, "MAX_OFFSET", context),
             max_rotation=self.parameterAsDouble(parameters, "MAX_ROTATION", context),
             consistency=number("CONSISTENCY"),
             min_score=self.parameterAsDouble(parameters, "MIN_SCORE", context),

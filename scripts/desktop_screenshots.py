@@ -74,7 +74,7 @@ def _run_session(iface, plugin):
     dock.pc_files.setFilePath(os.path.join(scene, "pointcloud.laz"))
     dock.cp_combo.setLayer(control)
     dock.output_folder.setFilePath(os.environ["SEMREG_RUN"])
-    dock.max_rotation.setValue(0.0)   # the demo scene turns by 2° at most
+    dock.max_rotation.setValue(3.0)   # the demo scene turns by 2° at most
     from qgis.PyQt.QtCore import Qt
 
     iface.mainWindow().resizeDocks([dock], [500], Qt.Orientation.Horizontal)

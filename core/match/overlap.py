@@ -21,7 +21,7 @@ from dataclasses import dataclass
 import cv2
 import numpy as np
 
-from ..errors import OverlapError, RefusedError
+from ..errors import InputError, OverlapError, RefusedError
 from ..progress import NO_PROGRESS
 from ..raster_io import Grid
 from ..transform import Affine
@@ -114,7 +114,10 @@ class OverlapSearch:
         self.tgt = RasterSource(target_semantic, "target semantic", "classes")
         self.data = RasterSource(coverage, "target", "image") if coverage else None
         check_same_crs([s for s in (self.ref, self.tgt, self.data) if s])
-        self.max_offset = max_offset or 0.0
+        if not max_offset or max_offset <= 0:
+            raise InputError(f"the alignment needs the largest expected offset (MAX_OFFSET), "
+                             f"a positive length, not {max_offset!r}")
+        self.max_offset = max_offset
         self.max_rotation = max_rotation
         native = max(self.ref.grid.dx, self.tgt.grid.dx, cell or 0.0)
         self.box, self.centre, self.reach = self._extent(native)

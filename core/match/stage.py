@@ -49,7 +49,8 @@ def match_features(reference, target, *, reference_semantic=None, target_semanti
     max_offset: the largest error the point cloud can have at the centre of its data (map
         units); max_rotation: the largest rotation (degrees) about it. Both bound the
         alignment's search; a match farther than max_offset from where the alignment puts it
-        is dropped. None or 0: no limit.
+        is dropped. None or 0 (only without semantic rasters, where no alignment is searched):
+        no limit.
     alignment: an overlap.Alignment found before (the full run finds it as its own stage);
         None: found here from the semantic rasters. Without them (or, matching the original
         rasters, without markings) the target is matched as it lies.

@@ -15,7 +15,7 @@ from semantic_registration.tests.core.match_scenes import errors, make_pair
 
 DATA = Path(__file__).resolve().parents[1] / "data"
 MODELS = onnx_models.MODELS_DIR
-FAST = dict(cell_size=0.08, window=512, max_rotation=0)   # a quick, coarse run
+FAST = dict(cell_size=0.08, window=512, max_rotation=3.0)   # a quick, coarse run (≤ 2° scene)
 
 
 @pytest.fixture(scope="module")

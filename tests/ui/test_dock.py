@@ -137,7 +137,7 @@ def _check_chain(folder, test_scene, cp_layer):
 @pytest.mark.slow
 def test_stage_by_stage_to_the_report(dock, wait, tmp_path, cp_layer, test_scene):
     _require("match")
-    dock.max_rotation.setValue(0.0)  # the scene turns by 2° at most: skip the search
+    dock.max_rotation.setValue(3.0)  # the scene turns by 2° at most
     dock.cp_combo.setLayer(cp_layer)
     folder = str(tmp_path / "run")
     for key in stages.STAGES:
@@ -164,7 +164,7 @@ def test_stage_by_stage_to_the_report(dock, wait, tmp_path, cp_layer, test_scene
 @pytest.mark.slow
 def test_full_run_then_apply(dock, wait, tmp_path, cp_layer, test_scene, qgis_iface):
     _require("all")
-    dock.max_rotation.setValue(0.0)
+    dock.max_rotation.setValue(3.0)
     dock.cp_combo.setLayer(cp_layer)
     folder = str(tmp_path / "run")
     finished, texts = [], []
