@@ -21,6 +21,9 @@ FINE_CELL = 0.05         # m: at coarser cells paint blends into its neighbours'
 SIGNAL_BLUR, BACKGROUND_BLUR = 0.02, 0.04  # m: Gaussian sigmas against sensor noise
 MIN_BLUR = 0.3           # px: a narrower blur is skipped (coarse rasters are smooth already)
 FLOOR = 1.0              # brightness floor before the log (dark pixels, zero intensity)
+CUT_CELL = 0.04          # m: from this cell up, partly covered pixels are cut (finer, they
+                         # fatten a stroke by 2 cm at most, and the cut's ragged rim breaks
+                         # worn lines into dash-like pieces: demo registration 0.3 → 0.7 cm)
 PEAK_REACH = 0.1         # m: a paint pixel's own stroke peaks this close to it (or 2 px)
 PEAK_BLUR = 0.7          # px: sigma of that blur
 EDGE_KEEP = 0.04         # m (at least a pixel) inside the mask that keeps its place
@@ -108,7 +111,9 @@ def paint_mask(planes, valid, cell, exclude, open_edges=False):
     road = valid & (contrast <= LOW * k)
     excluded = exclude(road)
     contrast[excluded] = 0.0
-    mask = half_contrast(hysteresis(contrast, HIGH * k, LOW * k), contrast, cell)
+    mask = hysteresis(contrast, HIGH * k, LOW * k)
+    if cell >= CUT_CELL:
+        mask = half_contrast(mask, contrast, cell)
     return mask, contrast, road & ~excluded
 
 
