@@ -12,16 +12,11 @@ width, along a straight run — and measured again; (4) rules name parts and gro
 (shapes.py, groups.py, rules.py); (5) each kept part's edge is moved to its half-contrast
 level.
 
-How well it separates the 13 classes, measured by bench/bench_segment.py (IoU on five
-synthetic 80 m scenes at 2 cm, on the ground each sensor sees; ortho / MLS intensity):
-  pedestrian crossing 0.97 / 0.86, bicycle crossing 0.96 / 0.82, stop line 0.93 / 0.87,
-  straight arrow 0.82 / 0.84, straight+left 0.87 / 0.92, straight+right 0.84 / 0.82,
-  left+right 0.98 / (not seen), dashed lane 0.62 / 0.67, waiting zone 0.87 / 0.60,
-  directional restriction (double) line 0.91 / 0.72, speed-limit text 0.45 / 0.40,
-  edge line 0.64 / 0.16, no-parking line 0.05 / 0.
-Background false positives: 1.0 % (ortho: cars 0.5 %, the rest off the road) and 3.2 %
-(intensity, kerbs) of the marking area, besides outlines drawn a pixel or two fat (0.2 % /
-7.3 %).
+How well it separates the 13 classes at 2, 5 and 10 cm cells, tuning and held-out seeds apart,
+on the demo's standard and on randomized scenes: bench/bench_segment.py (figures in README,
+Stage 2). Cell size: the rasterizer's maximum filter is eroded back (extract.undo_max_filter)
+and from 4 cm up partly covered pixels are cut (extract.half_contrast), so strokes keep their
+painted width; lines longer than any arrow are split off the symbols glued to them.
 The zebra crossing of the 0.2 m IGN ortho is found; on the IGN LiDAR HD intensity at 0.2 m
 (a stripe two or three cells wide, its contrast near the noise) nothing is found yet.
 Arrows are what occlusions hurt most: a white car on one is cut off as a body (colour.py),
