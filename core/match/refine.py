@@ -11,10 +11,12 @@ its shifted point make one correspondence, and the transform is fitted again on 
 the part of a window the point cloud covers is compared (when its raster is given): a marking
 the drive only half saw would otherwise pull the window towards its seen half.
 
-Windows need a fit already within a few cells. A fit from few matches on two markings (a
-highway's dashes, one arrow) can be off by decimetres at the far end of the data, so first,
-when the whole-overlap search is at hand, the fit is polished by ECC on all the paint of the
-overlap at the search's fine level (overlap.OverlapSearch.polish).
+Windows need a fit already within two cells. A fit from few matches on two markings (a
+highway's dashes, one arrow) can be off by decimetres at the far end of the data; then, when
+the whole-overlap search is at hand, the fit is polished by ECC on all the paint of the
+overlap at the search's fine level (overlap.OverlapSearch.polish) and the windows are tried
+again. (Polishing every fit first, or letting windows shift by up to 6 cells, cost the demo
+scene's accuracy: 0.3 → 0.8 and 2.1 cm RMS.)
 """
 from dataclasses import replace
 
@@ -30,13 +32,10 @@ from .views import View, common_grid, plan_windows
 
 WINDOW = 8.0          # m a side: the transform's error is a plain shift over this size
 MIN_WINDOW_CELLS = 128   # at coarse cells a window must still hold a few markings
-MAX_SHIFT = 6.0       # px: the fit is within a few cells (the verification checks that it
-                      # is the right repeat); a larger shift is a false lock
-ROUNDS = 2            # the second round starts where the first ended: windows the matches'
-                      # fit left beyond reach (a scale or rotation bias) align then
+MAX_SHIFT = 2.0       # px: the fit is already this close; a larger shift is a false lock
 MIN_CORRELATION = 0.6
 MIN_MARKING_SHARE = 0.01
-MIN_WINDOWS = 4       # fewer correspondences: the matches' fit is kept
+MIN_WINDOWS = 6       # fewer correspondences: the matches' fit is kept
 ECC_CRITERIA = (cv2.TERM_CRITERIA_EPS | cv2.TERM_CRITERIA_COUNT, 50, 1e-4)
 
 
@@ -50,25 +49,30 @@ def refine_fit(fit, matches, reference_semantic, target_semantic, *, coverage=No
     still describe the matches. With fewer than MIN_WINDOWS usable windows
     the matches' fit is returned unchanged and the summary says why. coverage: the target's
     data raster (the intensity raster), whose nodata cells are left out of the comparison.
-    search: the run's overlap.OverlapSearch, to polish the fit on the whole overlap first.
+    search: the run's overlap.OverlapSearch: when the windows do not align under the fit, it
+    is polished on the whole overlap and the windows are tried again from there (the
+    polished fit stands when they still do not align).
     """
-    if search is not None:
-        fit = _polished(fit, matches, search)
-    dense, used = None, None
-    for k in range(ROUNDS):
-        start = dense.transform if dense else fit.transform
-        src, dst, summary = window_shifts(reference_semantic, target_semantic, start,
-                                          coverage=coverage, cell=cell, window=window,
-                                          progress=progress.sub(k / ROUNDS, (k + 1) / ROUNDS))
-        if len(src) < MIN_WINDOWS:
-            break
-        try:
-            dense = fit_transform(src, dst, fit.model)
-        except EstimationError as exc:
-            summary.update(applied=False, note=f"refinement not fitted: {exc}")
-            return fit, summary
-        used = (src, summary)
-    if dense is None:
+    windows = dict(coverage=coverage, cell=cell, window=window)
+    refined, summary = _refit_on_windows(fit, matches, reference_semantic, target_semantic,
+                                         windows, progress)
+    if summary["applied"] or search is None:
+        return refined, summary
+    polished = _polished(fit, matches, search)
+    if polished is fit:
+        return refined, summary
+    again, second = _refit_on_windows(polished, matches, reference_semantic, target_semantic,
+                                      windows, progress)
+    if not second["applied"]:
+        second["note"] = (f"{second['aligned']} windows aligned (at least {MIN_WINDOWS} "
+                          "needed): the fit polished on the whole overlap is kept")
+    return again, {**second, "polished": True}
+
+
+def _refit_on_windows(fit, matches, reference_semantic, target_semantic, windows, progress):
+    src, dst, summary = window_shifts(reference_semantic, target_semantic, fit.transform,
+                                      progress=progress, **windows)
+    if len(src) < MIN_WINDOWS:
         summary["applied"] = False
         summary["note"] = (f"{len(src)} windows aligned (at least {MIN_WINDOWS} needed): the "
                            "transform of the matches is kept")
@@ -76,7 +80,11 @@ def refine_fit(fit, matches, reference_semantic, target_semantic, *, coverage=No
             # markings on both sides, yet they do not meet under the fit: it is likely wrong
             return replace(fit, warnings=[*fit.warnings, _disagreement(summary)]), summary
         return fit, summary
-    src, summary = used
+    try:
+        dense = fit_transform(src, dst, fit.model)
+    except EstimationError as exc:
+        summary.update(applied=False, note=f"refinement not fitted: {exc}")
+        return fit, summary
     t = dense.transform
     residuals = np.column_stack(t.apply(matches.src[:, 0], matches.src[:, 1])) - matches.dst
     summary.update(applied=True, rmse_windows=dense.stats()["rmse_2d"],
