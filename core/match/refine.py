@@ -15,8 +15,8 @@ Windows need a fit already within two cells. A fit from few matches on two marki
 highway's dashes, one arrow) can be off by decimetres at the far end of the data; then, when
 the whole-overlap search is at hand, the fit is polished by ECC on all the paint of the
 overlap at the search's fine level (overlap.OverlapSearch.polish) and the windows are tried
-again. (Polishing every fit first, or letting windows shift by up to 6 cells, cost the demo
-scene's accuracy: 0.3 → 0.8 and 2.1 cm RMS.)
+again, with a longer reach. (Polishing every fit first, or giving every fit that reach, cost
+the demo scene's accuracy: 0.3 → 0.8 and 2.1 cm RMS.)
 """
 from dataclasses import replace
 
@@ -36,6 +36,10 @@ MAX_SHIFT = 2.0       # px: the fit is already this close; a larger shift is a f
 MIN_CORRELATION = 0.6
 MIN_MARKING_SHARE = 0.01
 MIN_WINDOWS = 6       # fewer correspondences: the matches' fit is kept
+# a fit polished on the whole overlap (rescued from poor matches) may still be a few cells off
+# at the far end of the data: its windows may shift farther, fewer of them suffice, and a
+# second round starts where the first ended
+RESCUE_SHIFT, RESCUE_WINDOWS, RESCUE_ROUNDS = 6.0, 4, 2
 ECC_CRITERIA = (cv2.TERM_CRITERIA_EPS | cv2.TERM_CRITERIA_COUNT, 50, 1e-4)
 
 
@@ -61,22 +65,30 @@ def refine_fit(fit, matches, reference_semantic, target_semantic, *, coverage=No
     polished = _polished(fit, matches, search)
     if polished is fit:
         return refined, summary
-    again, second = _refit_on_windows(polished, matches, reference_semantic, target_semantic,
-                                      windows, progress)
-    if not second["applied"]:
-        second["note"] = (f"{second['aligned']} windows aligned (at least {MIN_WINDOWS} "
-                          "needed): the fit polished on the whole overlap is kept")
-    return again, {**second, "polished": True}
+    current, kept = polished, None
+    for _ in range(RESCUE_ROUNDS):
+        again, tried = _refit_on_windows(current, matches, reference_semantic,
+                                         target_semantic, windows, progress, RESCUE_SHIFT,
+                                         RESCUE_WINDOWS)
+        if not tried["applied"]:
+            break
+        current, kept = again, tried
+    if kept is None:
+        tried["note"] = (f"{tried['aligned']} windows aligned (at least {RESCUE_WINDOWS} "
+                         "needed): the fit polished on the whole overlap is kept")
+        return again, {**tried, "polished": True}
+    return current, {**kept, "polished": True}
 
 
-def _refit_on_windows(fit, matches, reference_semantic, target_semantic, windows, progress):
+def _refit_on_windows(fit, matches, reference_semantic, target_semantic, windows, progress,
+                      max_shift=MAX_SHIFT, min_windows=MIN_WINDOWS):
     src, dst, summary = window_shifts(reference_semantic, target_semantic, fit.transform,
-                                      progress=progress, **windows)
-    if len(src) < MIN_WINDOWS:
+                                      max_shift=max_shift, progress=progress, **windows)
+    if len(src) < min_windows:
         summary["applied"] = False
-        summary["note"] = (f"{len(src)} windows aligned (at least {MIN_WINDOWS} needed): the "
+        summary["note"] = (f"{len(src)} windows aligned (at least {min_windows} needed): the "
                            "transform of the matches is kept")
-        if summary["with_markings"] >= MIN_WINDOWS:
+        if summary["with_markings"] >= min_windows:
             # markings on both sides, yet they do not meet under the fit: it is likely wrong
             return replace(fit, warnings=[*fit.warnings, _disagreement(summary)]), summary
         return fit, summary
@@ -111,9 +123,10 @@ def _polished(fit, matches, search):
 
 
 def window_shifts(reference_semantic, target_semantic, transform, *, coverage=None,
-                  cell=None, window=WINDOW, progress=NO_PROGRESS):
+                  cell=None, window=WINDOW, max_shift=MAX_SHIFT, progress=NO_PROGRESS):
     """(src (n, 2), dst (n, 2), summary): per window of the overlap, the reference point at
-    its centre and the target point the dense alignment puts there."""
+    its centre and the target point the dense alignment puts there (windows shifted by more
+    than `max_shift` cells are not believed)."""
     ref = RasterSource(reference_semantic, "reference semantic", "classes")
     tgt = RasterSource(target_semantic, "target semantic", "classes")
     data = RasterSource(coverage, "target", "image") if coverage else None
@@ -129,7 +142,7 @@ def window_shifts(reference_semantic, target_semantic, transform, *, coverage=No
     src, dst, marked = [], [], 0
     for k, w in enumerate(windows):
         progress.check()
-        pair = _align_window(sides, data, w.grid, to_target, cell)
+        pair = _align_window(sides, data, w.grid, to_target, cell, max_shift)
         marked += pair is not None
         if pair:
             src.append(pair[0])
@@ -140,7 +153,7 @@ def window_shifts(reference_semantic, target_semantic, transform, *, coverage=No
     return np.reshape(src, (-1, 2)), np.reshape(dst, (-1, 2)), summary
 
 
-def _align_window(sides, data, grid, to_target, cell):
+def _align_window(sides, data, grid, to_target, cell, max_shift):
     """(target point, reference point) at the window's centre; None when the window has too
     few markings; () when the alignment is not believable."""
     ref_view, tgt_view = View(grid), View(grid, to_target)
@@ -156,7 +169,7 @@ def _align_window(sides, data, grid, to_target, cell):
     except cv2.error:        # no convergence: nothing to learn from this window
         return ()
     dx, dy = float(warp[0, 2]), float(warp[1, 2])
-    if rho < MIN_CORRELATION or np.hypot(dx, dy) > MAX_SHIFT:
+    if rho < MIN_CORRELATION or np.hypot(dx, dy) > max_shift:
         return ()
     # ECC: b(p + shift) ≈ a(p), so the target shows at p + shift what the reference shows at p
     cx, cy = (grid.width - 1) / 2, (grid.height - 1) / 2
