@@ -123,8 +123,16 @@ def read_points(path, chunk_size, need_ground_class=False):
 
 
 def _unreadable(path, exc):
-    return InputError(f"point cloud {path} cannot be read as LAS/LAZ ({exc}); check the file "
-                      "(it may be truncated or corrupt) or export it again")
+    try:
+        with open(path, "rb") as fh:
+            signed = fh.read(4) == b"LASF"
+    except OSError:
+        signed = False
+    if not signed:
+        return InputError(f"{path} is not a LAS/LAZ point cloud (such a file starts with "
+                          "'LASF'); give the drive's .las or .laz files")
+    return InputError(f"point cloud {path} cannot be read as LAS/LAZ ({exc}); it may be "
+                      "truncated or corrupt: copy it again from its source")
 
 
 def _no_intensity(path):
