@@ -608,7 +608,7 @@
     </message>
     <message>
       <location filename="../processing/alg_match_features.py" line="69" />
-      <source>The point cloud's largest shift at the centre of its data: the alignment is searched within it, and a match farther than this from where the alignment puts it is dropped, however good its score. 0 turns the limit off.</source>
+      <source>The point cloud's largest shift at the centre of its data: the alignment is searched within it, and a match farther than this from where the alignment puts it is dropped, however good its score.</source>
       <translation type="unfinished" />
     </message>
     <message>
