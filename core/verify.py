@@ -50,9 +50,10 @@ def verify(transform, alignment, kept, refinement=None):
             "support": support(kept, None)}
     search = alignment.search
     agreement = search.score(transform)
-    best_agreement = search.score(alignment.transform)["overall"]
+    at_best = search.score(alignment.transform)
+    best_agreement = at_best["overall"]
     departure = _departure(transform, alignment.transform, search)
-    ambiguity = _ambiguity(alignment)
+    ambiguity = _ambiguity(alignment, at_best)
     backing = support(kept, search)
     edge = _at_prior_edge(alignment)
     parts = transform.decompose()
@@ -147,7 +148,7 @@ def _at_prior_edge(alignment):
     return " and ".join(edges)
 
 
-def _ambiguity(alignment):
+def _ambiguity(alignment, at_best):
     """How well the best distinct alternative explains the markings, group by group.
 
     A repeated pattern (a crossing's stripes) scores almost as well one period off, and so
@@ -155,12 +156,11 @@ def _ambiguity(alignment):
     lines, arrows) tell the two apart. So the alternative is judged by the group that
     separates them best (`ratio`: its score over the best's), among the groups whose markings
     agree at all under the best; `contrary`, the largest ratio, shows a group that prefers
-    the alternative (the groups then disagree)."""
+    the alternative (the groups then disagree). at_best: the groups' scores under the best."""
     alt, best = alignment.alternative, alignment.best
     if alt is None or best.score <= 0:
         return None
     search = alignment.search
-    at_best = search.score(alignment.transform)
     at_alt = search.score(alt.affine(search.centre))
     ratios = {g: at_alt[g] / v for g, v in at_best.items()
               if g != "overall" and v >= MIN_EVIDENCE}
