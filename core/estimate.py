@@ -22,6 +22,10 @@ CHOICES = (AUTO, *MODELS)    # what a user picks from
 AUTO_MIN_SPREAD = 0.4        # pairs in a strip thinner than this never get the affine
 AUTO_MIN_PAIRS = 8           # fewer cannot show the affine's two extra parameters
 AUTO_MARGIN = 0.05           # the affine must predict held-out halves this much better
+# the errors of dense window pairs are correlated (a marking segmented a little wide on one
+# side moves every window on it): on randomized scenes the affine's shear and second scale came
+# out off by about four times their formal standard errors
+SYSTEMATIC = 4.0
 PARAM_NAMES = {"affine": ["a", "b", "c", "d", "e", "f"],
                "similarity": ["s_cos", "s_sin", "e", "f"],
                "translation": ["e", "f"]}
@@ -96,8 +100,7 @@ def fit_transform(src, dst, model="affine"):
     if n < need:
         raise EstimationError(f"{n} point pairs cannot determine a {model} transform "
                               f"(at least {need} needed); add control points or matches")
-    o_s, o_d = src.mean(axis=0), dst.mean(axis=0)
-    xs, xd = src - o_s, dst - o_d
+    xs = src - src.mean(axis=0)
     spread = _spread_ratio(xs)
     if model == "affine" and spread < 1e-3:
         raise EstimationError(f"the {n} point pairs are (nearly) collinear; an affine transform "
@@ -106,20 +109,68 @@ def fit_transform(src, dst, model="affine"):
     if model == "similarity" and not np.abs(xs).max() > 0:
         raise EstimationError(f"the {n} point pairs all sit at one place; a similarity needs "
                               "two distinct points — add points or fit a translation only")
-    A = _design(xs, model)
-    obs = np.concatenate([xd[:, 0], xd[:, 1]])
-    p, *_ = np.linalg.lstsq(A, obs, rcond=None)
+    return _solve(src, dst, model, None, None, spread)
+
+
+def fit_weighted(src, dst, information, model="affine", distortion=None):
+    """Fit dst ≈ T(src) where pair i counts by its 2×2 information matrix (n, 2, 2): a pair
+    from a window that sees one straight line fixes the shift across that line only.
+
+    distortion (affine only): the prior standard deviation of the affine's non-conformal
+    part (its shear and the difference of its two scales). The affine then keeps those terms
+    only as far as the pairs show them beyond their correlated errors (SYSTEMATIC times the
+    scatter); where they do not (pairs in a strip along one road), it stays near the
+    similarity instead of tilting across the road. Raises EstimationError when the pairs
+    fix the transform in fewer directions than it has parameters.
+    """
+    src = np.asarray(src, dtype=float).reshape(-1, 2)
+    dst = np.asarray(dst, dtype=float).reshape(-1, 2)
+    if len(src) < MODELS[model]:
+        raise EstimationError(f"{len(src)} point pairs cannot determine a {model} transform")
+    return _solve(src, dst, model, np.asarray(information, float), distortion,
+                  _spread_ratio(src - src.mean(axis=0)))
+
+
+def _solve(src, dst, model, information, distortion, spread):
+    """The (weighted, optionally regularised) least-squares Fit, in centred coordinates."""
+    n, need = len(src), MODELS[model]
+    o_s, o_d = src.mean(axis=0), dst.mean(axis=0)
+    blocks = _design(src - o_s, model).reshape(2, n, -1).transpose(1, 0, 2)   # (n, 2, k)
+    obs = dst - o_d
+    # columns scaled by the pairs' geometry (not by their weights, which would hide a
+    # direction no pair fixes)
+    scale = np.maximum(np.abs(blocks).max(axis=(0, 1)), 1e-12)
+    if information is not None:
+        # whiten each pair by U with UᵀU = its information
+        root = np.linalg.cholesky(information + 1e-12 * np.eye(2)).transpose(0, 2, 1)
+        blocks, obs = root @ blocks, np.einsum("nij,nj->ni", root, obs)
+    A, b = blocks.reshape(-1, blocks.shape[2]), obs.ravel()
+    cond = float(np.linalg.cond(A / scale))
+    if information is not None and not cond < 1e5:
+        raise EstimationError("the weighted pairs fix the transform in too few directions "
+                              "(all on parallel lines?)")
+    p, *_ = np.linalg.lstsq(A, b, rcond=None)
+    dof = 2 * n - A.shape[1]
+    sigma0 = float(np.sqrt(np.sum((A @ p - b) ** 2) / dof)) if dof > 0 else float("nan")
+    normal = A.T @ A
+    if distortion and model == "affine" and dof > 0:
+        # rows u = (a − d)/2 and v = (b + c)/2 (0 for a similarity), against the data whitened
+        # by its correlated error
+        data_sd = max(SYSTEMATIC * sigma0, 1e-9)
+        prior = np.array([[0.5, 0, 0, -0.5, 0, 0], [0, 0.5, 0.5, 0, 0, 0]]) / distortion
+        normal = normal / data_sd ** 2 + prior.T @ prior
+        p = np.linalg.solve(normal, A.T @ b / data_sd ** 2)
+        normal = normal * sigma0 ** 2      # cov below: the regularised system's inverse
     local = _to_affine(p, model)
     # back to absolute coordinates: X = A·(x − o_s) + t + o_d
     e = local.e + o_d[0] - (local.a * o_s[0] + local.b * o_s[1])
     f = local.f + o_d[1] - (local.c * o_s[0] + local.d * o_s[1])
     transform = Affine(local.a, local.b, local.c, local.d, e, f)
     resid = np.column_stack(transform.apply(src[:, 0], src[:, 1])) - dst
-    dof = 2 * n - A.shape[1]
-    sigma0 = float(np.sqrt(np.sum(resid ** 2) / dof)) if dof > 0 else float("nan")
-    cov = np.linalg.pinv(A.T @ A) * (sigma0 ** 2 if dof > 0 else np.nan)
+    if information is None:
+        sigma0 = float(np.sqrt(np.sum(resid ** 2) / dof)) if dof > 0 else float("nan")
+    cov = np.linalg.pinv(normal) * (sigma0 ** 2 if dof > 0 else np.nan)
     std = dict(zip(PARAM_NAMES[model], np.sqrt(np.abs(np.diag(cov))).tolist()))
-    cond = float(np.linalg.cond(A / np.maximum(np.abs(A).max(axis=0), 1e-12)))
     fit = Fit(transform, model, tuple(o_s), tuple(o_d), resid, sigma0, std, cond)
     fit.warnings = _warnings(n, need, spread, cond, dof)
     return fit

@@ -1,45 +1,58 @@
-"""Sub-pixel refinement of a fitted transform by dense alignment of the semantic images.
+"""Sub-pixel refinement of a fitted transform by dense alignment of the paint of both sensors.
 
 Keypoints come at whole pixels, and on semantic images seen through a good alignment both
 sides' keypoints land on the same pixels wherever the alignment is off by less than about half
 a pixel: the matches then lean towards the alignment they were found through (measured on the
 demo scene: 80 % of a 0.1 % scale error of the alignment came through into the matches).
-Area-based alignment sees sub-pixel shifts. So in each window holding markings on both sides,
-ECC (OpenCV's enhanced correlation coefficient) finds the shift between the reference's
-semantic image and the target's seen through the fitted transform; the window's centre and
-its shifted point make one correspondence, and the transform is fitted again on those. Only
-the part of a window the point cloud covers is compared (when its raster is given): a marking
-the drive only half saw would otherwise pull the window towards its seen half.
+Area-based alignment sees sub-pixel shifts. So in each window holding markings on both sides
+(half-overlapping, WINDOW a side), ECC (OpenCV's enhanced correlation coefficient) finds the
+shift between the reference's paint and the target's seen through the fitted transform; the
+window's centre and its shifted point make one pair, weighted by the window's information
+(the structure tensor of its paint's edges: a window on one straight line fixes the shift
+across it, not along it), and the transform is fitted again on the pairs, in a few rounds.
+Paint is drawn as paint whatever its class: the two sensors may class one marking
+differently, and a marking's width, segmented wider on one side, does not move the peak of a
+correlation. Only the part of a window the point cloud covers is compared (when its raster is
+given): a marking the drive only half saw would otherwise pull the window towards its seen half.
 
-Windows need a fit already within two cells. A fit from few matches on two markings (a
+With the model `auto`, the windows' fit is an affine whose shear and second scale are drawn
+towards the similarity (estimate.fit_weighted, prior DISTORTION). On 25 randomized scenes
+with affine truths (bench_robustness seeds, refined from each run's kept matches) the
+check-point RMSE was 1.31 cm median, 2.27 cm 90th percentile, 22 scenes within 2 cm, against
+3.06 / 5.06 cm for the matches' own fits; choosing between it and the similarity by held-out
+halves of the windows did worse (21 within 2 cm), as did the free affine, which tilts on
+markings in a strip, and windows of 4 or 6 m.
+
+Windows need a fit already within MAX_SHIFT cells. A fit from few matches on two markings (a
 highway's dashes, one arrow) can be off by decimetres at the far end of the data; then, when
 the whole-overlap search is at hand, the fit is polished by ECC on all the paint of the
 overlap at the search's fine level (overlap.OverlapSearch.polish) and the windows are tried
-again, with a longer reach. (Polishing every fit first, or giving every fit that reach, cost
-the demo scene's accuracy: 0.3 → 0.8 and 2.1 cm RMS.)
+again, with a longer reach.
 """
-from dataclasses import replace
+from dataclasses import dataclass, replace
 
 import cv2
 import numpy as np
 
 from ..errors import EstimationError, OverlapError
-from ..estimate import fit_transform
+from ..estimate import fit_transform, fit_weighted
 from ..progress import NO_PROGRESS
 from .render import Side
 from .sources import RasterSource, check_same_crs
 from .views import View, common_grid, plan_windows
 
-WINDOW = 8.0          # m a side: the transform's error is a plain shift over this size
+WINDOW = 2.5          # m a side: the transform's error is a plain shift over this size
 MIN_WINDOW_CELLS = 128   # at coarse cells a window must still hold a few markings
-MAX_SHIFT = 2.0       # px: the fit is already this close; a larger shift is a false lock
+MAX_SHIFT = 3.0       # px: the fit is already this close; a larger shift is a false lock
 MIN_CORRELATION = 0.6
 MIN_MARKING_SHARE = 0.01
-MIN_WINDOWS = 6       # fewer correspondences: the matches' fit is kept
+MIN_WINDOWS = 6       # fewer pairs: the matches' fit is kept
+ROUNDS = 3            # the windows are aligned again under each round's fit …
+CONVERGED = 0.05      # … until it moves no point by more than this many cells
+DISTORTION = 1e-3     # shear and scale difference a georeferenced pair plausibly has
 # a fit polished on the whole overlap (rescued from poor matches) may still be a few cells off
-# at the far end of the data: its windows may shift farther, fewer of them suffice, and a
-# second round starts where the first ended
-RESCUE_SHIFT, RESCUE_WINDOWS, RESCUE_ROUNDS = 6.0, 4, 2
+# at the far end of the data: its windows may shift farther, and fewer of them suffice
+RESCUE_SHIFT, RESCUE_WINDOWS = 6.0, 4
 ECC_CRITERIA = (cv2.TERM_CRITERIA_EPS | cv2.TERM_CRITERIA_COUNT, 50, 1e-4)
 
 
@@ -47,62 +60,84 @@ def refine_fit(fit, matches, reference_semantic, target_semantic, *, coverage=No
                cell=None, window=WINDOW, search=None, progress=NO_PROGRESS):
     """(Fit, summary): `fit` (of `matches`) refined on the semantic rasters.
 
-    The returned fit's transform comes from the window correspondences, in the fit's model
-    (chosen on the far more numerous matches), as do its standard errors and sigma0; its
-    residuals are those of `matches` under it, so the residual layer and the .points file
-    still describe the matches. With fewer than MIN_WINDOWS usable windows
-    the matches' fit is returned unchanged and the summary says why. coverage: the target's
-    data raster (the intensity raster), whose nodata cells are left out of the comparison.
-    search: the run's overlap.OverlapSearch: when the windows do not align under the fit, it
-    is polished on the whole overlap and the windows are tried again from there (the
-    polished fit stands when they still do not align).
+    The returned fit's transform comes from the window pairs, in the fit's model (with `auto`,
+    see _windows_model), as do its standard errors and sigma0; its residuals are those of
+    `matches` under it, so the residual layer and the .points file still describe the
+    matches. With fewer than MIN_WINDOWS usable windows the matches' fit is returned
+    unchanged and the summary says why. coverage: the target's data raster (the intensity
+    raster), whose nodata cells are left out of the comparison. search: the run's
+    overlap.OverlapSearch: when the windows do not align under the fit, it is polished on the
+    whole overlap and the windows are tried again from there (the polished fit stands when
+    they still do not align).
     """
     windows = dict(coverage=coverage, cell=cell, window=window)
-    refined, summary = _refit_on_windows(fit, matches, reference_semantic, target_semantic,
-                                         windows, progress)
+    sides = (reference_semantic, target_semantic)
+    refined, summary = _refit_on_windows(fit, matches, sides, windows, progress)
     if summary["applied"] or search is None:
         return refined, summary
     polished = _polished(fit, matches, search)
     if polished is fit:
         return refined, summary
-    current, kept = polished, None
-    for _ in range(RESCUE_ROUNDS):
-        again, tried = _refit_on_windows(current, matches, reference_semantic,
-                                         target_semantic, windows, progress, RESCUE_SHIFT,
-                                         RESCUE_WINDOWS)
-        if not tried["applied"]:
-            break
-        current, kept = again, tried
-    if kept is None:
+    again, tried = _refit_on_windows(polished, matches, sides, windows, progress,
+                                     RESCUE_SHIFT, RESCUE_WINDOWS)
+    if not tried["applied"]:
         tried["note"] = (f"{tried['aligned']} windows aligned (at least {RESCUE_WINDOWS} "
                          "needed): the fit polished on the whole overlap is kept")
-        return again, {**tried, "polished": True}
-    return current, {**kept, "polished": True}
+    return again, {**tried, "polished": True}
 
 
-def _refit_on_windows(fit, matches, reference_semantic, target_semantic, windows, progress,
-                      max_shift=MAX_SHIFT, min_windows=MIN_WINDOWS):
-    src, dst, summary = window_shifts(reference_semantic, target_semantic, fit.transform,
-                                      max_shift=max_shift, progress=progress, **windows)
-    if len(src) < min_windows:
-        summary["applied"] = False
-        summary["note"] = (f"{len(src)} windows aligned (at least {min_windows} needed): the "
-                           "transform of the matches is kept")
-        if summary["with_markings"] >= min_windows:
-            # markings on both sides, yet they do not meet under the fit: it is likely wrong
-            return replace(fit, warnings=[*fit.warnings, _disagreement(summary)]), summary
-        return fit, summary
-    try:
-        dense = fit_transform(src, dst, fit.model)
-    except EstimationError as exc:
-        summary.update(applied=False, note=f"refinement not fitted: {exc}")
-        return fit, summary
-    t = dense.transform
+def _refit_on_windows(fit, matches, sides, windows, progress, max_shift=MAX_SHIFT,
+                      min_windows=MIN_WINDOWS):
+    """(fit, summary) after up to ROUNDS rounds of window alignment and weighted fit."""
+    current, summary, rounds, chosen, visit = fit, None, 0, None, None
+    for k in range(ROUNDS):
+        pairs = window_pairs(*sides, current.transform, max_shift=max_shift, visit=visit,
+                             progress=progress.sub(k / ROUNDS, (k + 1) / ROUNDS), **windows)
+        src, dst, info = pairs.src, pairs.dst, pairs.information
+        # the next rounds move the fit by a few cells at most: they look again only where
+        # there were markings
+        summary, visit = {**(summary or {}), **pairs.summary}, pairs.marked
+        if len(src) < min_windows:
+            break
+        try:
+            dense, chosen = _fit_windows(src, dst, info, fit)
+        except EstimationError as exc:
+            summary["note"] = f"refinement not fitted: {exc}"
+            break
+        moved = _largest_change(current.transform, dense.transform, src)
+        current, rounds = dense, k + 1
+        summary["rmse_windows"] = dense.stats()["rmse_2d"]
+        if moved < CONVERGED * summary["cell_size"]:
+            break
+    if not rounds:
+        return _not_refined(fit, summary, min_windows)
+    t = current.transform
     residuals = np.column_stack(t.apply(matches.src[:, 0], matches.src[:, 1])) - matches.dst
-    summary.update(applied=True, rmse_windows=dense.stats()["rmse_2d"],
-                   change=_largest_change(fit.transform, t, src))
-    return replace(dense, residuals=residuals, warnings=fit.warnings,
-                   selection=fit.selection), summary
+    summary.update(applied=True, rounds=rounds, model=current.model,
+                   change=_largest_change(fit.transform, t, matches.src))
+    selection = fit.selection and {**fit.selection, "refined": chosen}
+    return replace(current, residuals=residuals, warnings=fit.warnings,
+                   selection=selection), summary
+
+
+def _fit_windows(src, dst, info, fit):
+    """(Fit, how its model was chosen) of the window pairs: the user's model, or with `auto`
+    (fit.selection set) the affine drawn towards the similarity."""
+    if not fit.selection:
+        return fit_weighted(src, dst, info, fit.model), None
+    return fit_weighted(src, dst, info, "affine", DISTORTION), (
+        f"affine on the refinement's windows, its shear and second scale drawn towards the "
+        f"similarity (prior {DISTORTION:g})")
+
+
+def _not_refined(fit, summary, min_windows):
+    summary["applied"] = False
+    summary.setdefault("note", f"{summary['aligned']} windows aligned (at least {min_windows} "
+                               "needed): the transform of the matches is kept")
+    if summary["with_markings"] >= min_windows and summary["aligned"] < min_windows:
+        # markings on both sides, yet they do not meet under the fit: it is likely wrong
+        return replace(fit, warnings=[*fit.warnings, _disagreement(summary)]), summary
+    return fit, summary
 
 
 def _polished(fit, matches, search):
@@ -122,40 +157,56 @@ def _polished(fit, matches, search):
     return replace(fit, transform=t, residuals=residuals)
 
 
-def window_shifts(reference_semantic, target_semantic, transform, *, coverage=None,
-                  cell=None, window=WINDOW, max_shift=MAX_SHIFT, progress=NO_PROGRESS):
-    """(src (n, 2), dst (n, 2), summary): per window of the overlap, the reference point at
-    its centre and the target point the dense alignment puts there (windows shifted by more
-    than `max_shift` cells are not believed)."""
+@dataclass
+class WindowPairs:
+    src: np.ndarray              # (n, 2) target points …
+    dst: np.ndarray              # (n, 2) … and the reference points they align with
+    information: np.ndarray      # (n, 2, 2) how well each pair is fixed in each direction
+    summary: dict
+    marked: list                 # indices of the windows with markings on both sides
+
+
+def window_pairs(reference_semantic, target_semantic, transform, *, coverage=None,
+                 cell=None, window=WINDOW, max_shift=MAX_SHIFT, visit=None,
+                 progress=NO_PROGRESS):
+    """WindowPairs: per window of the overlap (or of the `visit` indices among them), the
+    reference point at its centre, the target point the dense alignment puts there, and how
+    well the window fixes that shift in each direction (its paint edges' structure tensor,
+    trace 1). Windows shifted by more than `max_shift` cells are not believed."""
     ref = RasterSource(reference_semantic, "reference semantic", "classes")
     tgt = RasterSource(target_semantic, "target semantic", "classes")
     data = RasterSource(coverage, "target", "image") if coverage else None
     check_same_crs([s for s in (ref, tgt, data) if s])
     cell = cell or max(ref.grid.dx, ref.grid.dy, tgt.grid.dx, tgt.grid.dy)
-    sides = (Side(None, ref, "semantic", cell), Side(None, tgt, "semantic", cell))
+    sides = (Side(None, ref, "paint", cell), Side(None, tgt, "paint", cell))
+    summary = {"windows": 0, "with_markings": 0, "aligned": 0, "window_m": window,
+               "cell_size": cell}
     try:
         grid = common_grid(ref.grid, tgt.grid, cell, (reference_semantic, target_semantic))
     except OverlapError:
-        return np.zeros((0, 2)), np.zeros((0, 2)), {"windows": 0, "aligned": 0}
-    windows = plan_windows(grid, max(round(window / cell), MIN_WINDOW_CELLS), 0)
+        return WindowPairs(np.zeros((0, 2)), np.zeros((0, 2)), np.zeros((0, 2, 2)), summary, [])
+    size = max(round(window / cell), MIN_WINDOW_CELLS)
+    windows = plan_windows(grid, size, size // 2 - 1)     # overlapping by about half
+    visit = range(len(windows)) if visit is None else visit
     to_target = transform.inverse()
-    src, dst, marked = [], [], 0
-    for k, w in enumerate(windows):
+    pairs, marked = [], []
+    for k, i in enumerate(visit):
         progress.check()
-        pair = _align_window(sides, data, w.grid, to_target, cell, max_shift)
-        marked += pair is not None
+        pair = _align_window(sides, data, windows[i].grid, to_target, cell, max_shift)
+        if pair is not None:
+            marked.append(i)
         if pair:
-            src.append(pair[0])
-            dst.append(pair[1])
-        progress.set((k + 1) / len(windows))
-    summary = {"windows": len(windows), "with_markings": marked, "aligned": len(src),
-               "window_m": window, "cell_size": cell}
-    return np.reshape(src, (-1, 2)), np.reshape(dst, (-1, 2)), summary
+            pairs.append(pair)
+        progress.set((k + 1) / len(visit))
+    summary.update(windows=len(windows), with_markings=len(marked), aligned=len(pairs))
+    src, dst, info = (np.reshape([p[i] for p in pairs], shape)
+                      for i, shape in enumerate(((-1, 2), (-1, 2), (-1, 2, 2))))
+    return WindowPairs(src, dst, info, summary, marked)
 
 
 def _align_window(sides, data, grid, to_target, cell, max_shift):
-    """(target point, reference point) at the window's centre; None when the window has too
-    few markings; () when the alignment is not believable."""
+    """(target point, reference point, information) at the window's centre; None when the
+    window has too few markings; () when the alignment is not believable."""
     ref_view, tgt_view = View(grid), View(grid, to_target)
     a = sides[0].render(ref_view)[0].astype(np.float32)
     b = sides[1].render(tgt_view)[0].astype(np.float32)
@@ -175,7 +226,19 @@ def _align_window(sides, data, grid, to_target, cell, max_shift):
     cx, cy = (grid.width - 1) / 2, (grid.height - 1) / 2
     src = np.ravel(tgt_view.to_map(cx + dx, cy + dy))
     dst = np.ravel(ref_view.to_map(cx, cy))
-    return src, dst
+    return src, dst, _information(a, mask, ref_view)
+
+
+def _information(image, mask, view):
+    """The structure tensor of the image's edges over the mask, in map axes, trace 1."""
+    gx = cv2.Sobel(image, cv2.CV_32F, 1, 0, ksize=3)[mask > 0].astype(float)
+    gy = cv2.Sobel(image, cv2.CV_32F, 0, 1, ksize=3)[mask > 0].astype(float)
+    tensor = np.array([[gx @ gx, gx @ gy], [gx @ gy, gy @ gy]])
+    # image gradients → map gradients: through the inverse of the pixel → map Jacobian
+    x, y = view.to_map(np.array([0.0, 1.0, 0.0]), np.array([0.0, 0.0, 1.0]))
+    jac_inv = np.linalg.inv(np.array([[x[1] - x[0], x[2] - x[0]], [y[1] - y[0], y[2] - y[0]]]))
+    tensor = jac_inv.T @ tensor @ jac_inv
+    return tensor / max(np.trace(tensor), 1e-12)
 
 
 def _disagreement(summary):

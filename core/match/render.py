@@ -3,8 +3,9 @@
 Semantic images are drawn the same way for both sensors, so one marking looks the same in
 both: background black, each class its own fixed grey level, edges softened by a one-pixel
 blur (at the common cell, so the two sides stay alike whatever their own resolution).
-Original rasters: RGB → luminance; one band (intensity) → 2–98 % stretch over the whole
-raster; nodata → black.
+Paint images (the refinement's) draw every class alike: the two sensors may class one marking
+differently, and its outline is what aligns. Original rasters: RGB → luminance; one band
+(intensity) → 2–98 % stretch over the whole raster; nodata → black.
 """
 import cv2
 import numpy as np
@@ -28,6 +29,7 @@ def _class_levels():
 
 
 CLASS_GREY = _class_levels()
+PAINT_GREY = np.where(np.arange(256) > 0, MARKING_GREY, 0.0).astype(np.float32)
 
 
 class ClassBox:
@@ -39,27 +41,32 @@ class ClassBox:
 
     def __init__(self, classes, grid, reach=0.0):
         self.classes, self.grid = classes, grid
-        if grid is None:
-            return
-        background = (classes == 0).astype(np.uint8)
-        # distance to, and label of, the nearest marked cell (labels number the zero cells
-        # of `background` in scan order)
-        self.distance, labels = cv2.distanceTransformWithLabels(
-            background, cv2.DIST_L2, 3, labelType=cv2.DIST_LABEL_PIXEL)
-        marked = np.concatenate([[0], classes[background == 0]])
-        self.nearest = marked[labels]
-        self.reach = reach / min(grid.dx, grid.dy)
+        self.reach = reach / min(grid.dx, grid.dy) if grid else 0.0
+        self._nearest = None
+
+    def _distances(self):
+        """(distance to, class of) the nearest marked cell, per cell; made on first use (the
+        refinement renders thousands of windows and never looks classes up)."""
+        if self._nearest is None:
+            background = (self.classes == 0).astype(np.uint8)
+            # labels number the zero cells of `background` in scan order
+            distance, labels = cv2.distanceTransformWithLabels(
+                background, cv2.DIST_L2, 3, labelType=cv2.DIST_LABEL_PIXEL)
+            marked = np.concatenate([[0], self.classes[background == 0]])
+            self._nearest = distance, marked[labels]
+        return self._nearest
 
     def at(self, xy):
         out = np.zeros(len(xy), int)
         if self.grid is None:
             return out
+        distance, nearest = self._distances()
         col, row = self.grid.to_pixel(xy[:, 0], xy[:, 1])
         col, row = np.floor(col).astype(int), np.floor(row).astype(int)
         h, w = self.classes.shape
         inside = (col >= 0) & (col < w) & (row >= 0) & (row < h)
         r, c = row[inside], col[inside]
-        out[inside] = np.where(self.distance[r, c] <= self.reach, self.nearest[r, c], 0)
+        out[inside] = np.where(distance[r, c] <= self.reach, nearest[r, c], 0)
         return out
 
 
@@ -79,11 +86,12 @@ class Side:
         """(uint8 image of the view, ClassBox for the class lookup at keypoints)."""
         bounds = view.footprint(margin=2 * self.cell)
         classes = self._classes(bounds)
-        if self.match_on == "semantic":
+        if self.match_on in ("semantic", "paint"):
             if classes is NO_CLASSES:
                 grey = np.zeros((view.grid.height, view.grid.width), np.float32)
             else:
-                grey = self._resample(CLASS_GREY[classes.classes], classes.grid, view)
+                levels = CLASS_GREY if self.match_on == "semantic" else PAINT_GREY
+                grey = self._resample(levels[classes.classes], classes.grid, view)
                 grey = cv2.GaussianBlur(grey, (0, 0), SEMANTIC_BLUR)
         else:
             grey = self._original(bounds, view)

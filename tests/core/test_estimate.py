@@ -2,7 +2,7 @@ import numpy as np
 import pytest
 
 from semantic_registration.core.errors import EstimationError
-from semantic_registration.core.estimate import fit_transform, leave_one_out
+from semantic_registration.core.estimate import fit_transform, fit_weighted, leave_one_out
 from semantic_registration.core.transform import Affine
 
 TRUE = Affine(1.0021, -0.0349, 0.0351, 0.9985, -91000.4, 8700.9)  # absolute, TWD97-sized
@@ -113,3 +113,55 @@ def test_auto_on_too_few_pairs_is_a_similarity():
     src, dst = _pairs(n=6, noise=0.005, seed=4)
     auto = fit_transform(src, dst, "auto")
     assert auto.model == "similarity" and "cv_rmse" not in auto.selection
+
+
+def _across(normals):
+    """Information matrices of pairs that each fix the shift along one normal only."""
+    n = normals / np.linalg.norm(normals, axis=1, keepdims=True)
+    return np.einsum("ni,nj->nij", n, n)
+
+
+def test_weighted_pairs_count_only_the_directions_they_fix():
+    rng = np.random.default_rng(3)
+    src, dst = _pairs(n=60)
+    normals = rng.normal(size=(60, 2))
+    info = _across(normals)
+    # errors of half a metre along each pair's line, which the pair does not fix
+    along = np.column_stack([-normals[:, 1], normals[:, 0]])
+    along /= np.linalg.norm(along, axis=1, keepdims=True)
+    noisy = dst + along * rng.uniform(-0.5, 0.5, (60, 1))
+    fit = fit_weighted(src, noisy, info, "affine")
+    assert _largest(fit.transform, TRUE, src) < 1e-6
+    assert _largest(fit_transform(src, noisy).transform, TRUE, src) > 0.05
+
+
+def test_pairs_on_parallel_lines_cannot_fix_the_transform():
+    src, dst = _pairs(n=30)
+    info = _across(np.tile([0.0, 1.0], (30, 1)))
+    with pytest.raises(EstimationError, match="too few directions"):
+        fit_weighted(src, dst, info, "translation")
+
+
+def test_the_distortion_prior_bends_a_strip_towards_the_similarity_only():
+    rng = np.random.default_rng(4)
+    sheared = Affine(1.0008, 0.0015, 0.0, 0.9992, 10.0, -5.0)      # x/y scales and a shear
+    similar = Affine.similarity(1.0003, 0.2, 10.0, -5.0)
+    info = np.broadcast_to(np.eye(2) / 2, (80, 2, 2))
+    # over an area, the prior leaves the shear the pairs clearly show
+    area = rng.uniform(0, 40, (80, 2))
+    dst = np.column_stack(sheared.apply(*area.T)) + rng.normal(0, 0.003, (80, 2))
+    kept = fit_weighted(area, dst, info, "affine", distortion=1e-3).transform
+    plain = fit_weighted(area, dst, info, "similarity").transform
+    assert _largest(kept, sheared, area) < 0.01 < _largest(plain, sheared, area)
+    # in a 2 m strip along a road, a tilt of the cross-road terms is noise: the prior holds it
+    strip = np.column_stack([rng.uniform(0, 80, 80), rng.uniform(0, 2, 80)])
+    dst = np.column_stack(similar.apply(*strip.T)) + rng.normal(0, 0.003, (80, 2))
+    off_road = np.array([[0.0, 30.0], [80.0, 30.0], [40.0, -30.0]])
+    bent = fit_weighted(strip, dst, info, "affine", distortion=1e-3).transform
+    free = fit_weighted(strip, dst, info, "affine").transform
+    assert _largest(bent, similar, off_road) < 0.5 * _largest(free, similar, off_road)
+
+
+def _largest(t, truth, points):
+    return float(np.max(np.hypot(*(np.array(t.apply(*points.T)) -
+                                   np.array(truth.apply(*points.T))))))

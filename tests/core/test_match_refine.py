@@ -6,7 +6,7 @@ import pytest
 from semantic_registration.core.errors import RefusedError
 from semantic_registration.core.estimate import fit_transform
 from semantic_registration.core.match.overlap import align_overlap
-from semantic_registration.core.match.refine import MIN_WINDOWS, refine_fit, window_shifts
+from semantic_registration.core.match.refine import MIN_WINDOWS, refine_fit, window_pairs
 from semantic_registration.core.matches import Matches
 from semantic_registration.core.raster_io import raster_grid
 from semantic_registration.core.synthetic.scene import SceneParams
@@ -20,8 +20,8 @@ def pair(tmp_path_factory):
     return make_pair(str(tmp_path_factory.mktemp("refine")), SceneParams.test(seed=3))
 
 
-def _probe(p):
-    x0, y0, x1, y1 = raster_grid(p["ortho"]).bounds
+def _probe(p, raster="ortho"):
+    x0, y0, x1, y1 = raster_grid(p[raster]).bounds
     return np.meshgrid(np.linspace(x0, x1, 7), np.linspace(y0, y1, 7))
 
 
@@ -48,8 +48,9 @@ def test_a_slightly_wrong_fit_is_pulled_onto_the_truth(pair):
     refined, summary = refine_fit(fit, matches, pair["ortho_semantic"],
                                   pair["intensity_semantic"])
     assert summary["applied"] and summary["aligned"] >= MIN_WINDOWS
-    # the model is the one chosen on the matches, not chosen again on a few windows
-    assert refined.model == fit.model and refined.selection == fit.selection
+    # `auto`: the windows' affine, drawn towards the similarity; the matches' choice is kept
+    assert refined.model == "affine" and "refined" in refined.selection
+    assert refined.selection["chosen"] == fit.selection["chosen"]
     before, after = _error(fit.transform, truth, probe), _error(refined.transform, truth, probe)
     assert before > 0.04 and after < 0.5 * before
     # residuals still describe the matches, under the refined transform
@@ -59,12 +60,29 @@ def test_a_slightly_wrong_fit_is_pulled_onto_the_truth(pair):
 
 def test_correspondences_sit_on_the_truth(pair):
     truth = pair["truth_affine"]
-    src, dst, summary = window_shifts(pair["ortho_semantic"], pair["intensity_semantic"], truth)
-    assert summary["aligned"] == len(src) >= MIN_WINDOWS
-    error = np.hypot(*(np.column_stack(truth.apply(*src.T)) - dst).T)
-    # sub-pixel; markings cut off where the drive's coverage ends pull a window by up to
-    # about half a cell
-    assert np.median(error) < 0.6 * summary["cell_size"]
+    pairs = window_pairs(pair["ortho_semantic"], pair["intensity_semantic"], truth)
+    src, dst, info, summary = pairs.src, pairs.dst, pairs.information, pairs.summary
+    assert summary["aligned"] == len(src) == len(info) >= MIN_WINDOWS
+    error = np.column_stack(truth.apply(*src.T)) - dst
+    # sub-pixel in the directions each window fixes (a line's along-shift is free); markings
+    # cut off where the drive's coverage ends pull a window by up to about half a cell
+    fixed = np.sqrt(np.einsum("ni,nij,nj->n", error, info, error))
+    assert np.median(fixed) < 0.5 * summary["cell_size"]
+    assert np.trace(info, axis1=1, axis2=2) == pytest.approx(np.ones(len(info)))
+
+
+def test_an_affine_truth_is_found_not_its_similarity(tmp_path):
+    # shear and two scales as a real affine error has them: a similarity misses by centimetres
+    params = SceneParams.test(seed=5, randomize=True, layout="four_way",
+                              scale_xy=(1.0012, 0.9992), shear=0.0015)
+    p = make_pair(str(tmp_path), params)
+    truth, probe = p["truth_affine"], _probe(p, "intensity")   # where the drive is
+    matches = _matches_of(Affine(e=0.02, f=-0.01).compose(truth), p)
+    similar = fit_transform(matches.src, matches.dst, "similarity")
+    fit = fit_transform(matches.src, matches.dst, "auto")
+    refined, summary = refine_fit(fit, matches, p["ortho_semantic"], p["intensity_semantic"])
+    assert summary["applied"]
+    assert _error(refined.transform, truth, probe) < 0.5 * _error(similar.transform, truth, probe)
 
 
 def test_a_wrong_fit_is_flagged_then_refused(pair):
