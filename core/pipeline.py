@@ -19,7 +19,7 @@ from .errors import CrsError, InputError, RefusedError
 from .estimate import estimate_outputs, fit_transform
 from .filter import POOR_ANCHORS, filter_matches, require_matches
 from .match.overlap import align_overlap
-from .match.refine import refine_fit
+from .match.refine import refine_fit, rival_refiner
 from .match.stage import match_features
 from .matches import write_matches
 from .progress import NO_PROGRESS
@@ -139,8 +139,11 @@ def _stages(ortho, ortho_grid, pointclouds, folder, params, paths, run, progress
             coverage=paths["intensity"], cell=cell,
             search=alignment.search if alignment else None, progress=p))
         run.summaries["refine"] = refinement
+    rival = alignment and rival_refiner(fit, kept, paths["ortho_semantic"],
+                                        paths["intensity_semantic"], coverage=paths["intensity"],
+                                        cell=cell, search=alignment.search)
     verification = run.stage("verify", 0.01, lambda p: verify(
-        fit.transform, alignment, kept, refinement))
+        fit.transform, alignment, kept, refinement, rival))
     _require_verdict(verification, params, paths, fit)
     crs = _crs_name(crs_wkt)
     doc = estimate_outputs(fit, kept, crs, crs_wkt, paths["transform"], paths["residuals"],

@@ -9,7 +9,10 @@ So a transform is checked against
 - the search: how far the transform departs from that best alignment, and whether another,
   distinct hypothesis explains the markings almost as well (ambiguity);
 - the matches' support: on how many distinct markings and classes the kept matches lie;
-- the refinement: how many of the windows with markings on both sides align under it.
+- the refinement: how many of the windows with markings on both sides align under it, and,
+  when another hypothesis is close to explaining the markings as well, how many align under
+  that one refined the same way: a period-off lock on a crossing aligns the crossing's
+  windows, not those of the dashes and arrows around it.
 The verdict is `ok`, `doubtful` or `failed`, with the reasons in words (DESIGN.md contract).
 """
 import math
@@ -34,14 +37,17 @@ MATCHES_PER_MARKING = 2
 MARKING_GAP = 0.6         # m: paint closer than this is one marking (a crossing's stripes)
 MIN_ALIGNED_SHARE = 0.5   # of the refinement's windows with markings on both sides
 MAX_SCALE_ERROR = 0.006   # both rasters are georeferenced: a scale off by more is a false fit
+RIVAL_SHARE = 0.5         # windows only the alternative aligns, of the transform's: resolved
+MIN_RIVAL_WINDOWS = 6     # … when the transform alone aligns at least this many
 
 
-def verify(transform, alignment, kept, refinement=None):
+def verify(transform, alignment, kept, refinement=None, rival=None):
     """The verification block of the transform JSON for `transform` (target → reference).
 
     alignment: the overlap.Alignment of the run, or None where no markings could be compared
     (then the verdict is at best doubtful); kept: the kept Matches; refinement: the
-    refinement summary, if one ran.
+    refinement summary, if one ran; rival: refine.rival_refiner's callable, called only when
+    the search's alternative would make the verdict doubtful or failed.
     """
     if alignment is None:
         return {"verdict": DOUBTFUL, "reasons": [
@@ -54,6 +60,8 @@ def verify(transform, alignment, kept, refinement=None):
     best_agreement = at_best["overall"]
     departure = _departure(transform, alignment.transform, search)
     ambiguity = _ambiguity(alignment, at_best)
+    if rival and _ambiguous(ambiguity):
+        ambiguity["windows"] = _windows_test(rival, alignment, transform)
     backing = support(kept, search)
     edge = _at_prior_edge(alignment)
     parts = transform.decompose()
@@ -93,7 +101,12 @@ def _judge(b):
         failed.append(f"the transform scales by {off:.1%}, more than a georeferenced point "
                       f"cloud can be off ({MAX_SCALE_ERROR:.1%}): the matches are wrong")
     amb = b["ambiguity"]
-    if amb is not None:
+    test = (amb or {}).get("windows") or {}
+    if test.get("verdict") == "contrary":
+        failed.append(f"another alignment {amb['distance_m']:.2f} m / "
+                      f"{amb['rotation_deg']:.2f}° away aligns more windows of its own than the "
+                      "transform does: the matches locked onto a repeated pattern")
+    elif amb is not None and test.get("verdict") != "resolved":
         how = "as well" if amb["ratio"] >= FAIL_AMBIGUITY else "almost as well"
         said = (f"another alignment {amb['distance_m']:.2f} m / {amb['rotation_deg']:.2f}° "
                 f"away explains every group of markings {how} (the one that best tells them "
@@ -128,9 +141,14 @@ def _departure(transform, best, search):
     onto a wrong repeat differs in shift or rotation, not in scale."""
     scale = math.sqrt(abs(transform.a * transform.d - transform.b * transform.c))
     best = Affine.similarity(scale, about=best.apply(*search.centre)).compose(best)
-    x0, y0, x1, y1 = search.data_bounds
+    return _largest_distance(transform, best, search.data_bounds)
+
+
+def _largest_distance(one, other, bounds):
+    """Largest distance between where two transforms put a grid over `bounds` (m)."""
+    x0, y0, x1, y1 = bounds
     gx, gy = np.meshgrid(np.linspace(x0, x1, 9), np.linspace(y0, y1, 9))
-    a, b = np.array(transform.apply(gx, gy)), np.array(best.apply(gx, gy))
+    a, b = np.array(one.apply(gx, gy)), np.array(other.apply(gx, gy))
     return float(np.hypot(*(a - b)).max())
 
 
@@ -172,6 +190,54 @@ def _ambiguity(alignment, at_best):
             "rotation_deg": alt.angle - best.angle,
             "alternative": {"rotation_deg": alt.angle, "shift": list(alt.shift),
                             "score": alt.score}}
+
+
+def _ambiguous(amb):
+    """Would the alternative make the verdict doubtful or failed?"""
+    return amb is not None and (amb["ratio"] >= DOUBT_AMBIGUITY or amb["contrary"] >= CONTRARY)
+
+
+def _windows_test(rival, alignment, transform):
+    """The transform and the search's distinct hypotheses (its alternative among them), each
+    refined the same way on the windows (rival), weighed by the windows that align under one
+    and not under the other.
+
+    A crossing's windows align under a hypothesis a stripe off as well, and a lane line's
+    under any shift along it: the windows that align under both say nothing. Those that
+    align under one only (the dashes, arrows and ends around the pattern) tell them apart.
+    `contrary` when a hypothesis holds more of its own than the transform; `resolved` when
+    the alternative stays apart once refined and every hypothesis that stays apart holds at
+    most RIVAL_SHARE as many as the transform (which holds at least MIN_RIVAL_WINDOWS); else
+    `undecided` (the search's ambiguity stands: a hypothesis whose refinement walks onto the
+    transform proves nothing, the repeats may lie elsewhere)."""
+    search, best = alignment.search, alignment.best
+    rivals = [h for h in alignment.candidates if search.distinct(h, best)]
+    rivals += [alignment.alternative] if alignment.alternative not in rivals else []
+    mine, refined = rival(transform)
+    tested = []
+    for h in rivals:
+        theirs, other = rival(h.affine(search.centre))
+        apart = _largest_distance(other, refined, search.data_bounds)
+        tested.append({"alternative": h is alignment.alternative, "apart_m": apart})
+        if apart >= search.tolerance:
+            tested[-1].update(transform_only=_only(mine, theirs), windows_only=_only(theirs, mine))
+    apart = [t for t in tested if "windows_only" in t]
+    if any(t["windows_only"] > t["transform_only"] for t in apart):
+        verdict = "contrary"
+    elif any(t["alternative"] for t in apart) and all(
+            t["transform_only"] >= MIN_RIVAL_WINDOWS and
+            t["windows_only"] <= RIVAL_SHARE * t["transform_only"] for t in apart):
+        verdict = "resolved"
+    else:
+        verdict = "undecided"
+    return {"verdict": verdict, "hypotheses": tested}
+
+
+def _only(pairs, others):
+    """How many windows align in `pairs` and not in `others` (both WindowPairs of the same
+    windows: their reference ends are the windows' centres)."""
+    seen = {tuple(np.round(p, 3)) for p in others.dst}
+    return sum(tuple(np.round(p, 3)) not in seen for p in pairs.dst)
 
 
 def support(kept, search):

@@ -8,7 +8,7 @@ from qgis.core import (QgsProcessing, QgsProcessingOutputNumber, QgsProcessingOu
 from ..core.errors import RefusedError
 from ..core.estimate import CHOICES, estimate_outputs, fit_transform
 from ..core.match.overlap import align_overlap
-from ..core.match.refine import refine_fit
+from ..core.match.refine import refine_fit, rival_refiner
 from ..core.verify import require_accepted, verify
 from .base import SemregAlgorithm, progress_for
 from .qgis_io import crs_strings, matches_from_source, optional_raster_file
@@ -110,8 +110,10 @@ class EstimateTransformAlgorithm(SemregAlgorithm):
             feedback.pushInfo(refinement.get("note") or
                               f"refined on {refinement['aligned']} windows: the transform "
                               f"moved by up to {refinement['change']:.4f} m")
+        rival = alignment and rival_refiner(fit, matches, *semantic, coverage=coverage,
+                                            search=alignment.search)
         verification = verify(fit.transform, alignment, matches,
-                              refinement if all(semantic) else None)
+                              refinement if all(semantic) else None, rival)
         for reason in verification["reasons"]:
             feedback.reportError(reason, fatalError=False)
         require_accepted(verification,

@@ -72,13 +72,13 @@ def refine_fit(fit, matches, reference_semantic, target_semantic, *, coverage=No
     """
     windows = dict(coverage=coverage, cell=cell, window=window)
     sides = (reference_semantic, target_semantic)
-    refined, summary = _refit_on_windows(fit, matches, sides, windows, progress)
+    refined, summary, _ = _refit_on_windows(fit, matches, sides, windows, progress)
     if summary["applied"] or search is None:
         return refined, summary
     polished = _polished(fit, matches, search)
     if polished is fit:
         return refined, summary
-    again, tried = _refit_on_windows(polished, matches, sides, windows, progress,
+    again, tried, _ = _refit_on_windows(polished, matches, sides, windows, progress,
                                      RESCUE_SHIFT, RESCUE_WINDOWS)
     if not tried["applied"]:
         tried["note"] = (f"{tried['aligned']} windows aligned (at least {RESCUE_WINDOWS} "
@@ -88,7 +88,8 @@ def refine_fit(fit, matches, reference_semantic, target_semantic, *, coverage=No
 
 def _refit_on_windows(fit, matches, sides, windows, progress, max_shift=MAX_SHIFT,
                       min_windows=MIN_WINDOWS):
-    """(fit, summary) after up to ROUNDS rounds of window alignment and weighted fit."""
+    """(fit, summary, the last round's WindowPairs) after up to ROUNDS rounds of window
+    alignment and weighted fit."""
     current, summary, rounds, chosen, visit = fit, None, 0, None, None
     for k in range(ROUNDS):
         pairs = window_pairs(*sides, current.transform, max_shift=max_shift, visit=visit,
@@ -110,14 +111,33 @@ def _refit_on_windows(fit, matches, sides, windows, progress, max_shift=MAX_SHIF
         if moved < CONVERGED * summary["cell_size"]:
             break
     if not rounds:
-        return _not_refined(fit, summary, min_windows)
+        return (*_not_refined(fit, summary, min_windows), pairs)
     t = current.transform
     residuals = np.column_stack(t.apply(matches.src[:, 0], matches.src[:, 1])) - matches.dst
     summary.update(applied=True, rounds=rounds, model=current.model,
                    change=_largest_change(fit.transform, t, matches.src))
     selection = fit.selection and {**fit.selection, "refined": chosen}
     return replace(current, residuals=residuals, warnings=fit.warnings,
-                   selection=selection), summary
+                   selection=selection), summary, pairs
+
+
+def rival_refiner(fit, matches, reference_semantic, target_semantic, *, coverage=None,
+                  cell=None, search):
+    """A callable(Affine) → (WindowPairs, refined Affine) refining a hypothesis as a rescued
+    fit is refined (polished on the whole overlap, then window by window with the longer
+    reach), so the verification can weigh hypotheses by the windows that align under each.
+    The pairs are those of the last round; none when the windows did not refine it."""
+    def refine_rival(transform):
+        polished = _polished(replace(fit, transform=transform), matches, search)
+        refined, summary, pairs = _refit_on_windows(
+            polished, matches, (reference_semantic, target_semantic),
+            dict(coverage=coverage, cell=cell, window=WINDOW), NO_PROGRESS, RESCUE_SHIFT,
+            RESCUE_WINDOWS)
+        if not summary["applied"]:
+            pairs = replace(pairs, src=pairs.src[:0], dst=pairs.dst[:0],
+                            information=pairs.information[:0])
+        return pairs, refined.transform
+    return refine_rival
 
 
 def _fit_windows(src, dst, info, fit):

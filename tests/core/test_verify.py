@@ -13,7 +13,10 @@ from semantic_registration.core.match.overlap import align_overlap
 from semantic_registration.core.matches import Matches
 from semantic_registration.core.synthetic.scene import SceneParams
 from semantic_registration.core.transform import Affine
-from semantic_registration.core.verify import FAILED, OK, require_accepted, verify
+from semantic_registration.core.estimate import fit_transform
+from semantic_registration.core.match.refine import refine_fit, rival_refiner
+from semantic_registration.core.verify import (FAILED, OK, RIVAL_SHARE, _only, require_accepted,
+                                               verify)
 from semantic_registration.core.vector_io import write_layer
 from semantic_registration.tests.core.match_scenes import burn_markings, make_pair
 
@@ -110,9 +113,36 @@ def test_a_pattern_that_only_repeats_is_not_trusted(pair, tmp_path):
     burn_markings(markings, pair["ortho"], ref)
     burn_markings(markings, pair["intensity"], tgt, moved_by=truth.inverse(), only_data=True)
     found = align_overlap(ref, tgt, pair["intensity"], max_offset=3.0, max_rotation=30.0)
-    v = verify(truth, found, _matches(truth, pair))
+    matches = _matches(truth, pair)
+    v = verify(truth, found, matches)
     assert v["verdict"] in ("doubtful", "failed")
     assert v["ambiguity"]["ratio"] > 0.85 and "repeat" in " ".join(v["reasons"])
+    # refined on the windows, the period-off alternative aligns the stripes' windows as well:
+    # the windows cannot tell the repeats apart either
+    fit, summary = refine_fit(fit_transform(matches.src, matches.dst, "auto"), matches, ref,
+                              tgt, coverage=pair["intensity"], search=found.search)
+    rival = rival_refiner(fit, matches, ref, tgt, coverage=pair["intensity"],
+                          search=found.search)
+    v = verify(fit.transform, found, matches, summary, rival)
+    assert v["verdict"] in ("doubtful", "failed")
+    assert v["ambiguity"]["windows"]["verdict"] != "resolved"
+
+
+def test_a_hypothesis_off_aligns_few_windows_of_its_own(pair, alignment):
+    """What lets the verification resolve an ambiguity: refined the same way, a hypothesis
+    a stripe off walks back onto the truth (then it proves nothing), and one farther off
+    aligns far fewer windows the truth does not than the truth aligns that it does not."""
+    truth = pair["truth_affine"]
+    matches = _matches(truth, pair)
+    fit = fit_transform(matches.src, matches.dst, "auto")
+    rival = rival_refiner(fit, matches, pair["ortho_semantic"], pair["intensity_semantic"],
+                          coverage=pair["intensity"], search=alignment.search)
+    right, _ = rival(truth)
+    _, back = rival(Affine(e=0.9).compose(truth))
+    assert _worst(back, truth, pair) < alignment.search.tolerance
+    far, stayed = rival(Affine(e=1.7, f=0.6).compose(truth))
+    assert _worst(stayed, truth, pair) > 0.5
+    assert _only(right, far) >= 6 and _only(far, right) <= RIVAL_SHARE * _only(right, far)
 
 
 def test_too_little_paint_is_refused_naming_the_side(pair, tmp_path):
