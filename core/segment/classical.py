@@ -47,6 +47,8 @@ MIN_AREA = 0.02          # m²: smaller specks are noise
 MIN_CONTRAST = 0.3       # log ratio to the surround below which a white part is not paint
 ARROW_CONTRAST = 0.6     # share of that an arrow needs: its shape is evidence enough (worn
                          # paint in the sun, beside sunlit asphalt)
+PART_TEXTURE = 3.5       # … or this many times the ground's texture, where that is lower,
+FAINT_SHARE = 0.73       # but no lower than this share of it (as extract.FAINT_HIGH)
 MIXED = (0.15, 0.85)     # chromatic share of a part made of coloured and white paint
 SMALL_HOLE = 0.05        # m²: worn patches inside a marking smaller than this are filled
 SPLIT_WIDTH = 0.32       # m: opening diameter separating wide bars from thin lines
@@ -85,6 +87,9 @@ class ClassicalSegmenter:
         # lines; an intensity raster ends on the road, where squares beyond its edge only
         # trimmed kerb pieces into line-like ones (bench_segment)
         self.open_edges = sensor != "intensity"
+        # an ortho's paint fades to a fifth of its contrast (worn, dirty, bright asphalt);
+        # retroreflective paint in intensity stays far above the grain
+        self.relative = sensor != "intensity"
 
     def __call__(self, planes, valid):
         cell = self.cell
@@ -92,9 +97,9 @@ class ClassicalSegmenter:
         hue = paint_hue(planes)
         reach = int(round(FLECK_REACH / min(cell)))
         body = (int(round(BODY_WIDTH / min(cell))) | 1, max(1, int(round(BODY_RIM / min(cell)))))
-        mask, contrast, bare = paint_mask(planes, valid, min(cell),
-                                          lambda road: not_paint(planes, hue, reach, road, body),
-                                          self.open_edges)
+        mask, contrast, bare, tex = paint_mask(
+            planes, valid, min(cell), lambda road: not_paint(planes, hue, reach, road, body),
+            self.open_edges, relative=self.relative)
         mask = _fill_small_holes(mask, SMALL_HOLE / (cell[0] * cell[1]))
         logb = np.where(valid, np.log(np.maximum(brightness(planes), 1.0)), np.nan)
         parts = []
@@ -102,13 +107,25 @@ class ClassicalSegmenter:
                               hue, cell):
             parts += _decompose(p, logb, hue, cell)
         least = MIN_CONTRAST * contrast_scale(min(cell))
-        parts = [p for p in parts if p.colour != "white" or p.contrast >= least
-                 or (p.contrast >= ARROW_CONTRAST * least and kind(p, cell) == "arrow")]
+        parts = [p for p in parts if p.colour != "white" or p.contrast >= _least(least, p, tex)
+                 or (p.contrast >= ARROW_CONTRAST * _least(least, p, tex)
+                     and kind(p, cell) == "arrow")]
         markings = classify(parts, cell, bare)
         for m in markings:
             for p in m.parts:
                 _refine_edge(p, contrast, self.edge_level, min(cell))
         return _rasterise(markings, mask.shape)
+
+
+def _least(least, part, tex):
+    """The contrast a white part needs: `least`, or PART_TEXTURE times the finest ground
+    texture in its box where that is lower, down to FAINT_SHARE of `least` (a crossing's
+    stripes raise the texture measured among them, not beside them)."""
+    if tex is None:
+        return least
+    c0, r0, w, h = part.box
+    finest = float(tex[r0:r0 + h, c0:c0 + w].min())
+    return max(FAINT_SHARE * least, min(least, PART_TEXTURE * finest))
 
 
 def _fill_small_holes(mask, max_px):

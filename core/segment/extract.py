@@ -10,6 +10,8 @@ much as white (their luminance is close to asphalt's). Nodata pixels are left ou
 opening instead of being filled. Paint is where the contrast passes a hysteresis threshold
 (seeds above HIGH, grown through LOW), outside pixels whose colour rules paint out.
 """
+import warnings
+
 import cv2
 import numpy as np
 
@@ -27,6 +29,17 @@ CUT_CELL = 0.04          # m: from this cell up, partly covered pixels are cut (
 PEAK_REACH = 0.1         # m: a paint pixel's own stroke peaks this close to it (or 2 px)
 PEAK_BLUR = 0.7          # px: sigma of that blur
 EDGE_KEEP = 0.04         # m (at least a pixel) inside the mask that keeps its place
+TEXTURE_BLOCK = 1.0      # m: blocks whose median contrast measures the ground's texture
+TEXTURE_REACH = 1        # blocks: the least median this many blocks around (paint raises a
+                         # block's median; a paint-free block lies this close to most pixels)
+TEXTURE_CELL = 0.1       # m: at coarser cells the grain is averaged away (and a block is a
+                         # few stripes): the levels stay HIGH and LOW
+SEED_BLUR = 0.04         # m: Gaussian sigma of the contrast that seeds must pass there
+SEED_TEXTURE, GROW_TEXTURE = 4.5, 3.2   # hysteresis levels in units of the texture, where
+                         # they fall below HIGH and LOW (fine asphalt shows worn paint)…
+FAINT_HIGH, FAINT_LOW = 0.33, 0.17   # … but no lower: below, roof parapets and the grain's
+                         # blobs pass (bench_segment, randomized: background false positives
+                         # 5 % → 21 % without them)
 
 
 def brightness(planes):
@@ -91,32 +104,63 @@ def contrast_scale(cell):
     return float(np.clip((FINE_CELL / cell) ** 0.5, 0.5, 1.0))
 
 
-def hysteresis(contrast, high, low):
-    """Pixels above `low` connected to a pixel above `high`."""
+def hysteresis(contrast, high, low, seeds=None):
+    """Pixels above `low` connected to a pixel above `high` (in `seeds`, if given: a
+    smoothed contrast, which the grain's specks do not reach)."""
     weak = (contrast > low).astype(np.uint8)
     n, labels = cv2.connectedComponents(weak, connectivity=8)
     keep = np.zeros(n, bool)
-    keep[np.unique(labels[contrast > high])] = True
+    keep[np.unique(labels[(contrast if seeds is None else seeds) > high])] = True
     keep[0] = False
     return keep[labels]
 
 
-def paint_mask(planes, valid, cell, exclude, open_edges=False):
-    """(paint mask bool, log contrast float32, bare road bool) of a window. `exclude(road)`
-    gives the pixels that are no paint from the road surface (valid pixels no brighter than
-    their background by LOW); bare road is the road surface that is not excluded: ground
-    seen to hold no paint."""
+def paint_mask(planes, valid, cell, exclude, open_edges=False, relative=False):
+    """(paint mask bool, log contrast float32, bare road bool, texture float32) of a window.
+    `exclude(road)` gives the pixels that are no paint from the road surface (valid pixels
+    no brighter than their background by the low level); bare road is the road surface that
+    is not excluded: ground seen to hold no paint. `relative`: the hysteresis levels follow
+    the local texture of the ground where it is finer than fresh paint needs (worn paint,
+    bright asphalt); otherwise texture is None."""
     contrast = log_contrast(brightness(planes), valid, se_pixels(cell), cell, open_edges)
     k = contrast_scale(cell)
-    road = valid & (contrast <= LOW * k)
+    high, low, tex = HIGH * k, LOW * k, None
+    if relative and cell <= TEXTURE_CELL:
+        tex = texture(contrast, valid, cell)
+        high = np.clip(SEED_TEXTURE * tex, FAINT_HIGH * k, high)
+        low = np.clip(GROW_TEXTURE * tex, FAINT_LOW * k, low)
+    road = valid & (contrast <= low)
     excluded = exclude(road)
     contrast[excluded] = 0.0
-    mask = hysteresis(contrast, HIGH * k, LOW * k)
+    mask = hysteresis(contrast, high, low,
+                      None if tex is None else _blur(contrast, SEED_BLUR / cell))
     if cell >= CUT_CELL:
         mask = half_contrast(mask, contrast, cell)
-    return mask, contrast, road & ~excluded
+    return mask, contrast, road & ~excluded, tex
 
 
+def texture(contrast, valid, cell):
+    """Per pixel, the ground's texture: the least median contrast of the TEXTURE_BLOCK
+    blocks within TEXTURE_REACH blocks (paint-free ones), smoothly interpolated.
+
+    The top-hat of bare asphalt is its grain, and its median grows with the grain's
+    amplitude: a level in units of it holds paint as faint as the grain allows, on fine
+    asphalt as on coarse."""
+    n = max(4, int(round(TEXTURE_BLOCK / cell)))
+    rows, cols = contrast.shape
+    br, bc = -(-rows // n), -(-cols // n)
+    blocks = np.full((br * n, bc * n), np.nan, np.float32)
+    blocks[:rows, :cols] = np.where(valid, contrast, np.nan)
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore", RuntimeWarning)     # blocks without data: nan
+        med = np.nanmedian(blocks.reshape(br, n, bc, n).transpose(0, 2, 1, 3)
+                           .reshape(br, bc, n * n), axis=2)
+    med = np.where(np.isfinite(med), med, np.float32(np.inf)).astype(np.float32)
+    size = 2 * TEXTURE_REACH + 1
+    least = cv2.erode(med, np.ones((size, size), np.uint8), borderType=cv2.BORDER_REPLICATE)
+    least[~np.isfinite(least)] = np.float32(HIGH)
+    full = cv2.resize(least, (bc * n, br * n), interpolation=cv2.INTER_LINEAR)
+    return full[:rows, :cols]
 def half_contrast(mask, contrast, cell, level=0.4):
     """The mask cut back to where the brightness is `level` of the way from the background to
     the stroke's own peak nearby.

@@ -4,7 +4,7 @@ import math
 
 import numpy as np
 
-from .standards import STRIPE_PITCH
+from .standards import SQUARE_ROWS, STRIPE_PITCH
 
 ANGLE_TOL = math.radians(10.0)     # stripes of one crossing are parallel to this
 LINE_ANGLE_TOL = math.radians(3.0)
@@ -43,6 +43,24 @@ def square_groups(squares, min_members=3):
         size = (a.length + b.length) / 2
         return 1.5 * size <= math.dist(a.centre, b.centre) <= 4.5 * size
     return _groups(squares, linked, min_members)
+
+
+def paired_rows(squares):
+    """True if most squares have a twin in a parallel row, SQUARE_ROWS away across their own
+    row: a bicycle crossing's two rows. A dotted pedestrian crossing's edges are single rows
+    of such squares, a crossing's depth apart, meeting at its corners."""
+    centres = np.array([q.centre for q in squares], float)
+    d = centres[None, :, :] - centres[:, None, :]
+    dist = np.hypot(d[..., 0], d[..., 1])
+    np.fill_diagonal(dist, np.inf)
+    size = float(np.mean([q.length for q in squares]))
+    twins = 0
+    for i in range(len(squares)):
+        along = d[i, np.argmin(dist[i])] / dist[i].min()     # the nearest square is in the row
+        u, v = d[i] @ along, d[i] @ np.array([-along[1], along[0]])
+        twins += bool(np.any((np.abs(u) <= size) & (np.abs(v) >= SQUARE_ROWS[0] - size)
+                             & (np.abs(v) <= SQUARE_ROWS[1] + size)))
+    return twins >= 0.5 * len(squares)
 
 
 def text_rows(chars, min_members=2):

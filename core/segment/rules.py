@@ -1,7 +1,8 @@
 """Classification of a window's paint parts into the shared class table.
 
 Single parts are told apart by their shape (shapes.kind); crossings are rows of equal stripes
-or squares; lines are sorted by pairing (double lines), colour (orthos) and length; digits
+or squares (one row of squares: a dotted pedestrian crossing's edge; two: a bicycle
+crossing); lines are sorted by pairing (double lines), colour (orthos) and length; digits
 come in rows. Symbols that stand alone — stop lines, arrows — are only kept with road
 context: a line, crossing or waiting zone close by (roof edges and façade bands are bright
 bars too, but no lane line runs beside them). A line's pieces are dashes only where the road
@@ -18,7 +19,7 @@ from shapely.geometry import box
 
 from ..classes import class_id
 from .groups import (ANGLE_TOL, angle_diff, collinear, double_lines, line_chains,
-                     square_groups, stripe_groups, text_rows)
+                     paired_rows, square_groups, stripe_groups, text_rows)
 from .shapes import arrow_class, kind
 from .standards import DASH_GAP, DASH_LENGTH, STOP_LENGTH
 
@@ -54,7 +55,10 @@ def classify(parts, cell, bare=None):
     for p in parts:
         by_kind[kind(p, cell)].append(p)
     context = [_marking(class_id("motorcycle_waiting_zone"), [p], 1.0) for p in by_kind["zone"]]
-    context += [_marking(class_id("bicycle_crossing"), g, _mean_fill(g))
+    # squares in single rows are the broken edges of a dotted pedestrian crossing (a
+    # crossing's depth apart, farther than a bicycle crossing's two rows)
+    context += [_marking(class_id("bicycle_crossing" if paired_rows(g) else
+                                  "pedestrian_crossing"), g, _mean_fill(g))
                 for g in _members(by_kind["square"], square_groups)]
     crossings, bars = _crossings(by_kind["bar"])
     context += crossings + _lines(by_kind["line"], lambda p: _ends_bare(p, bare, cell))

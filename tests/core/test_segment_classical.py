@@ -150,13 +150,31 @@ def test_sun_flecks_are_no_paint_but_paint_in_and_beside_shade_is():
     valid = np.ones((300, 300), bool)
     hue = paint_hue(planes)
     reach = int(round(FLECK_REACH / 0.02))
-    mask, _, _ = paint_mask(planes, valid, 0.02, lambda road: not_paint(planes, hue, reach, road),
-                         open_edges=True)
+    mask = paint_mask(planes, valid, 0.02, lambda road: not_paint(planes, hue, reach, road),
+                      open_edges=True)[0]
     assert mask[fleck].mean() < 0.1
     line = np.zeros((300, 300), bool)
     line[201:205, 30:270] = True
     assert mask[line & shade].mean() > 0.9
     assert mask[201:205, 30:100].mean() > 0.95 and mask[201:205, 160:270].mean() > 0.95
+
+
+def test_worn_paint_on_fine_asphalt_is_found_against_the_grain():
+    """Paint worn to a third of its contrast (a log ratio of 0.38, under the 0.45 fresh paint
+    seeds need) is found where the asphalt's grain is fine, and the grain itself is not."""
+    rng = np.random.default_rng(2)
+    planes = np.full((3, 200, 300), 100.0, np.float32)
+    planes[:, 95:103, 20:280] *= np.float32(np.exp(0.38))          # a 0.16 m line, 5.2 m
+    planes += rng.normal(0, 2.0, planes.shape).astype(np.float32)
+    valid = np.ones((200, 300), bool)
+
+    def mask(relative):
+        return paint_mask(planes, valid, 0.02, lambda road: np.zeros_like(road),
+                          relative=relative)[0]
+    assert mask(False)[96:102, 30:270].mean() < 0.5
+    found = mask(True)
+    assert found[96:102, 30:270].mean() > 0.95
+    assert found[:80].mean() < 0.001 and found[120:].mean() < 0.001
 
 
 def test_a_strip_along_the_raster_edge_is_its_own_background():
@@ -282,8 +300,8 @@ def test_partly_covered_pixels_do_not_fatten_a_line():
                         - np.maximum(rows, 2.0 + offset), 0, cell) / cell
         road = np.random.default_rng(1).normal(60.0, 1.0, (40, 80)).astype(np.float32)
         planes = (road + 140.0 * cover[:, None])[None].astype(np.float32)
-        mask, _, _ = paint_mask(planes, np.ones((40, 80), bool), cell,
-                                lambda road: np.zeros_like(road))
+        mask = paint_mask(planes, np.ones((40, 80), bool), cell,
+                          lambda road: np.zeros_like(road))[0]
         width = mask[:, 40].sum()
         assert width * cell == pytest.approx(0.15, abs=0.051), offset
 

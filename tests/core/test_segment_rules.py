@@ -191,3 +191,21 @@ def test_a_bar_on_the_axis_of_a_line_is_no_stop_line():
         return {m.class_id for m in classify(_parts(mask), CELL)}
     assert class_id("stop_line") not in scene(2.0)
     assert class_id("stop_line") in scene(3.5)
+
+
+def test_a_dotted_crossing_is_a_pedestrian_crossing_and_two_rows_a_bicycle_crossing():
+    """A dotted crossing's edges are broken lines of blocks as big as a bicycle crossing's
+    squares (0.4 × 0.5 m at 1 m pitch), a crossing's depth (3 m) apart; a bicycle crossing
+    has two rows 1.6 m apart. The dotted edges of two crossings meeting at a corner of an
+    intersection are pedestrian crossings too."""
+    def scene(rows, corner=False):
+        mask = np.zeros((_px(10), _px(10)), np.uint8)
+        for x in rows:
+            for y in np.arange(1.0, 9.0, 1.0):
+                cv2.rectangle(mask, (_px(x), _px(y)), (_px(x + 0.4), _px(y + 0.5)), 1, -1)
+        for x in np.arange(3.0, 9.0, 1.0) if corner else ():
+            cv2.rectangle(mask, (_px(x), _px(8.0)), (_px(x + 0.5), _px(8.4)), 1, -1)
+        return {m.class_id for m in classify(_parts(mask), CELL)}
+    assert scene((2.0, 5.0)) == {class_id("pedestrian_crossing")}
+    assert scene((2.0,), corner=True) == {class_id("pedestrian_crossing")}
+    assert scene((2.0, 3.6)) == {class_id("bicycle_crossing")}
