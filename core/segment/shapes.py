@@ -17,6 +17,8 @@ from .standards import ARROW_LENGTH, ARROW_MAX, ARROW_SHAFT
 BAR_STROKE = 0.28    # m: bars (stop lines, crossing stripes) are wider than lines
 THICK_SHARE = 0.05   # lines and outlines have (almost) no pixel in a thick stroke
 BIG_HOLE = 1.5       # m²: a hole this big makes an outline box (a waiting zone)
+BOX_INSIDE = 0.4     # of its rectangle a box's hole fills at least (a ladder crossing's
+                     # stripes and rails enclose gaps of a stripe's pitch, a tenth of it)
 ARROW_HOLE = 0.2     # m²: an arrow has no hole bigger than this (a branch's barb closes one)
 SIDE_DRAWN = 0.5     # share of a side's length an outline box draws
 RIM = 0.3            # m: an outline's pixels lie this close to its rectangle's edges
@@ -72,10 +74,11 @@ def _holed(part, k=1.0):
 
 
 def _outline(part, cell):
-    """A box drawn as an outline: a big hole, or (when one side is lost) its pixels on the
-    rim of the rectangle with at least three of the four sides drawn."""
+    """A box drawn as an outline: a big hole that is most of its inside, or (when one side is
+    lost) its pixels on the rim of the rectangle with at least three of the four sides
+    drawn."""
     if part.holes and part.holes[0] >= BIG_HOLE:
-        return True
+        return part.holes[0] >= BOX_INSIDE * part.length * part.width
     if part.fill > 0.35:
         return False
     u, v = _frame(part.points(cell), np.asarray(part.centre), part.axis)
