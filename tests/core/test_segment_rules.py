@@ -213,11 +213,11 @@ def test_a_dotted_crossing_is_a_pedestrian_crossing_and_two_rows_a_bicycle_cross
 
 def test_a_ladder_crossing_is_no_outline_box():
     """A ladder crossing's rails and stripes enclose gaps as big as a waiting zone's inside
-    (two stripes worn away: 0.3 × 5 m); an outline box's hole is most of its inside."""
+    (0.3 m stripes, two worn away: 2.1 × 4.7 m); an outline box's hole is most of its inside."""
     ladder = np.zeros((_px(6), _px(8)), np.uint8)
     for k, x in enumerate(np.arange(1.0, 7.0, 0.8)):
         if k not in (3, 4):
-            cv2.rectangle(ladder, (_px(x), _px(0.5)), (_px(x + 0.4), _px(5.5)), 1, -1)
+            cv2.rectangle(ladder, (_px(x), _px(0.5)), (_px(x + 0.3), _px(5.5)), 1, -1)
     for y in (0.5, 5.2):
         cv2.rectangle(ladder, (_px(1.0), _px(y)), (_px(6.6), _px(y + 0.3)), 1, -1)
     box = np.zeros((_px(4), _px(5)), np.uint8)
