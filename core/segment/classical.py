@@ -1,7 +1,8 @@
 """The training-free segmenter (method "classical"), for UAV orthos and LiDAR intensity.
 
 Per window: (1) paint = thin strokes brighter than the road around them: a white top-hat of
-log brightness (extract.py; robust to shadows, uneven light and intensity falloff), minus
+log brightness (extract.py; robust to shadows, uneven light and intensity falloff; in an
+ortho, levels that follow the asphalt's grain, so worn paint counts), minus
 pixels whose colour rules paint out (colour.py: green, blue, sun flecks or sunlit bays
 warmer than the shaded road within FLECK_REACH, and white bodies wider than any paint);
 (2) its connected parts are measured in metres (parts.py: minimum-area rectangle, fill,

@@ -8,7 +8,9 @@ road level survives. The contrast is then a log ratio to the local background, t
 sun and in shade. Brightness is max(R, G, B) in an ortho, so red and yellow paint count as
 much as white (their luminance is close to asphalt's). Nodata pixels are left out of the
 opening instead of being filled. Paint is where the contrast passes a hysteresis threshold
-(seeds above HIGH, grown through LOW), outside pixels whose colour rules paint out.
+(seeds above HIGH, grown through LOW), outside pixels whose colour rules paint out. In an
+ortho the levels follow the ground's texture (texture()): worn paint on fine asphalt stands
+out less than fresh paint but still clear of the grain, down to FAINT_HIGH and FAINT_LOW.
 """
 import warnings
 
