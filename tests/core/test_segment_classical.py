@@ -24,7 +24,7 @@ from semantic_registration.core.rasterize.enhance import max_filter
 from semantic_registration.core.segment.extract import (log_contrast, paint_mask, se_pixels,
                                                         undo_max_filter)
 from semantic_registration.core.segment.source import open_source
-from semantic_registration.core.synthetic.layout import make_layout
+from semantic_registration.core.synthetic.layout import DEPTH, make_layout
 from semantic_registration.core.synthetic.ortho import covered_area
 from semantic_registration.core.synthetic.scene import SceneParams, generate_scene
 from semantic_registration.core.vector_io import read_layer
@@ -57,8 +57,10 @@ def _evaluate(scene, sensor, tmp_path, **kw):
         m = doc["misalignment"]
         items = [(affinity.affine_transform(g, [m[k] for k in "abcdef"]), c) for g, c in items]
     else:
-        p = doc["params"]
-        layout = make_layout(p["seed"], p["length"], tuple(p["origin"]))
+        p = {k: tuple(v) if isinstance(v, list) else v for k, v in doc["params"].items()}
+        params = SceneParams(**p)
+        layout = make_layout(params.seed, params.length, params.origin, style=params.style(),
+                             depth=params.width or DEPTH)
         seen = valid & (burn(grid, [(covered_area(layout, p["seed"]), 1)]) == 0)
     truth = burn(grid, items)
     iou = {}
@@ -88,6 +90,25 @@ def test_intensity_classes_match_the_truth(scene, tmp_path):
     assert iou["pedestrian_crossing"] > 0.7 and iou["bicycle_crossing"] > 0.65
     assert iou["motorcycle_waiting_zone"] > 0.4
     assert fp < 0.15
+
+
+@pytest.fixture(scope="module")
+def worn_scene(tmp_path_factory):
+    """A randomized four-way junction (seed 3: east Asian continental crossings, paint worn to
+    a quarter of its contrast on bright asphalt) and its intensity raster."""
+    folder = tmp_path_factory.mktemp("worn_scene")
+    paths = generate_scene(str(folder), SceneParams.test(seed=3, randomize=True,
+                                                         layout="four_way", density=1200))
+    paths["intensity"] = str(folder / "intensity.tif")
+    rasterize_pointcloud([paths["pointcloud"]], paths["intensity"], reference=paths["ortho"])
+    return paths
+
+
+def test_worn_crossings_of_a_randomized_scene_are_found_on_both_sensors(worn_scene, tmp_path):
+    """The ortho's crossings stand 0.2-0.35 above the asphalt in log contrast, under the
+    0.45 fresh paint needs (none was found before the levels followed the grain)."""
+    assert _evaluate(worn_scene, "ortho", tmp_path)[0]["pedestrian_crossing"] > 0.35
+    assert _evaluate(worn_scene, "intensity", tmp_path)[0]["pedestrian_crossing"] > 0.8
 
 
 def test_window_seams_do_not_change_the_result(scene, tmp_path):
