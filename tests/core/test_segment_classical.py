@@ -24,7 +24,7 @@ from semantic_registration.core.rasterize.enhance import max_filter
 from semantic_registration.core.segment.extract import (log_contrast, paint_mask, se_pixels,
                                                         undo_max_filter)
 from semantic_registration.core.segment.source import open_source
-from semantic_registration.core.synthetic.layout import make_layout
+from semantic_registration.core.synthetic.layout import DEPTH, make_layout
 from semantic_registration.core.synthetic.ortho import covered_area
 from semantic_registration.core.synthetic.scene import SceneParams, generate_scene
 from semantic_registration.core.vector_io import read_layer
@@ -57,8 +57,10 @@ def _evaluate(scene, sensor, tmp_path, **kw):
         m = doc["misalignment"]
         items = [(affinity.affine_transform(g, [m[k] for k in "abcdef"]), c) for g, c in items]
     else:
-        p = doc["params"]
-        layout = make_layout(p["seed"], p["length"], tuple(p["origin"]))
+        p = {k: tuple(v) if isinstance(v, list) else v for k, v in doc["params"].items()}
+        params = SceneParams(**p)
+        layout = make_layout(params.seed, params.length, params.origin, style=params.style(),
+                             depth=params.width or DEPTH)
         seen = valid & (burn(grid, [(covered_area(layout, p["seed"]), 1)]) == 0)
     truth = burn(grid, items)
     iou = {}
@@ -88,6 +90,25 @@ def test_intensity_classes_match_the_truth(scene, tmp_path):
     assert iou["pedestrian_crossing"] > 0.7 and iou["bicycle_crossing"] > 0.65
     assert iou["motorcycle_waiting_zone"] > 0.4
     assert fp < 0.15
+
+
+@pytest.fixture(scope="module")
+def worn_scene(tmp_path_factory):
+    """A randomized four-way junction (seed 3: east Asian continental crossings, paint worn to
+    a quarter of its contrast on bright asphalt) and its intensity raster."""
+    folder = tmp_path_factory.mktemp("worn_scene")
+    paths = generate_scene(str(folder), SceneParams.test(seed=3, randomize=True,
+                                                         layout="four_way", density=1200))
+    paths["intensity"] = str(folder / "intensity.tif")
+    rasterize_pointcloud([paths["pointcloud"]], paths["intensity"], reference=paths["ortho"])
+    return paths
+
+
+def test_worn_crossings_of_a_randomized_scene_are_found_on_both_sensors(worn_scene, tmp_path):
+    """The ortho's crossings stand 0.2-0.35 above the asphalt in log contrast, under the
+    0.45 fresh paint needs (none was found before the levels followed the grain)."""
+    assert _evaluate(worn_scene, "ortho", tmp_path)[0]["pedestrian_crossing"] > 0.35
+    assert _evaluate(worn_scene, "intensity", tmp_path)[0]["pedestrian_crossing"] > 0.8
 
 
 def test_window_seams_do_not_change_the_result(scene, tmp_path):
@@ -150,13 +171,31 @@ def test_sun_flecks_are_no_paint_but_paint_in_and_beside_shade_is():
     valid = np.ones((300, 300), bool)
     hue = paint_hue(planes)
     reach = int(round(FLECK_REACH / 0.02))
-    mask, _, _ = paint_mask(planes, valid, 0.02, lambda road: not_paint(planes, hue, reach, road),
-                         open_edges=True)
+    mask = paint_mask(planes, valid, 0.02, lambda road: not_paint(planes, hue, reach, road),
+                      open_edges=True)[0]
     assert mask[fleck].mean() < 0.1
     line = np.zeros((300, 300), bool)
     line[201:205, 30:270] = True
     assert mask[line & shade].mean() > 0.9
     assert mask[201:205, 30:100].mean() > 0.95 and mask[201:205, 160:270].mean() > 0.95
+
+
+def test_worn_paint_on_fine_asphalt_is_found_against_the_grain():
+    """Paint worn to a third of its contrast (a log ratio of 0.38, under the 0.45 fresh paint
+    seeds need) is found where the asphalt's grain is fine, and the grain itself is not."""
+    rng = np.random.default_rng(2)
+    planes = np.full((3, 200, 300), 100.0, np.float32)
+    planes[:, 95:103, 20:280] *= np.float32(np.exp(0.38))          # a 0.16 m line, 5.2 m
+    planes += rng.normal(0, 2.0, planes.shape).astype(np.float32)
+    valid = np.ones((200, 300), bool)
+
+    def mask(relative):
+        return paint_mask(planes, valid, 0.02, lambda road: np.zeros_like(road),
+                          relative=relative)[0]
+    assert mask(False)[96:102, 30:270].mean() < 0.5
+    found = mask(True)
+    assert found[96:102, 30:270].mean() > 0.95
+    assert found[:80].mean() < 0.001 and found[120:].mean() < 0.001
 
 
 def test_a_strip_along_the_raster_edge_is_its_own_background():
@@ -282,8 +321,8 @@ def test_partly_covered_pixels_do_not_fatten_a_line():
                         - np.maximum(rows, 2.0 + offset), 0, cell) / cell
         road = np.random.default_rng(1).normal(60.0, 1.0, (40, 80)).astype(np.float32)
         planes = (road + 140.0 * cover[:, None])[None].astype(np.float32)
-        mask, _, _ = paint_mask(planes, np.ones((40, 80), bool), cell,
-                                lambda road: np.zeros_like(road))
+        mask = paint_mask(planes, np.ones((40, 80), bool), cell,
+                          lambda road: np.zeros_like(road))[0]
         width = mask[:, 40].sum()
         assert width * cell == pytest.approx(0.15, abs=0.051), offset
 

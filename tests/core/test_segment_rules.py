@@ -191,3 +191,36 @@ def test_a_bar_on_the_axis_of_a_line_is_no_stop_line():
         return {m.class_id for m in classify(_parts(mask), CELL)}
     assert class_id("stop_line") not in scene(2.0)
     assert class_id("stop_line") in scene(3.5)
+
+
+def test_a_dotted_crossing_is_a_pedestrian_crossing_and_two_rows_a_bicycle_crossing():
+    """A dotted crossing's edges are broken lines of blocks as big as a bicycle crossing's
+    squares (0.4 × 0.5 m at 1 m pitch), a crossing's depth (3 m) apart; a bicycle crossing
+    has two rows 1.6 m apart. The dotted edges of two crossings meeting at a corner of an
+    intersection are pedestrian crossings too."""
+    def scene(rows, corner=False):
+        mask = np.zeros((_px(10), _px(10)), np.uint8)
+        for x in rows:
+            for y in np.arange(1.0, 9.0, 1.0):
+                cv2.rectangle(mask, (_px(x), _px(y)), (_px(x + 0.4), _px(y + 0.5)), 1, -1)
+        for x in np.arange(3.0, 9.0, 1.0) if corner else ():
+            cv2.rectangle(mask, (_px(x), _px(8.0)), (_px(x + 0.5), _px(8.4)), 1, -1)
+        return {m.class_id for m in classify(_parts(mask), CELL)}
+    assert scene((2.0, 5.0)) == {class_id("pedestrian_crossing")}
+    assert scene((2.0,), corner=True) == {class_id("pedestrian_crossing")}
+    assert scene((2.0, 3.6)) == {class_id("bicycle_crossing")}
+
+
+def test_a_ladder_crossing_is_no_outline_box():
+    """A ladder crossing's rails and stripes enclose gaps as big as a waiting zone's inside
+    (0.3 m stripes, two worn away: 2.1 × 4.7 m); an outline box's hole is most of its inside."""
+    ladder = np.zeros((_px(6), _px(8)), np.uint8)
+    for k, x in enumerate(np.arange(1.0, 7.0, 0.8)):
+        if k not in (3, 4):
+            cv2.rectangle(ladder, (_px(x), _px(0.5)), (_px(x + 0.3), _px(5.5)), 1, -1)
+    for y in (0.5, 5.2):
+        cv2.rectangle(ladder, (_px(1.0), _px(y)), (_px(6.6), _px(y + 0.3)), 1, -1)
+    box = np.zeros((_px(4), _px(5)), np.uint8)
+    cv2.rectangle(box, (_px(0.5), _px(0.5)), (_px(4.5), _px(3.0)), 1, _px(0.15))
+    assert kind(max(_parts(ladder), key=lambda p: p.area), CELL) != "zone"
+    assert kind(max(_parts(box), key=lambda p: p.area), CELL) == "zone"
