@@ -7,7 +7,9 @@ from qgis.core import (QgsProcessing, QgsProcessingOutputMultipleLayers,
                        QgsProcessingParameterMultipleLayers, QgsProcessingParameterString)
 
 from ..core.apply import apply_to_files, pdal_matrix
+from ..core.apply_corridor import apply_corridor_to_files
 from ..core.atomic import write_json
+from ..core.corridor.correction import is_corridor_json, read_corridor_json
 from ..core.transform import read_transform_json
 from .base import SemregAlgorithm, progress_for
 
@@ -19,7 +21,9 @@ class ApplyTransformAlgorithm(SemregAlgorithm):
             "attribute and VLR kept, header bounds and offsets updated), rasters (the affine "
             "goes into the geotransform: no resampling) and vector files. Inputs are never "
             "overwritten. Also writes the transform as a PDAL filters.transformation "
-            "pipeline (pdal_transformation.json) for PDAL users.")
+            "pipeline (pdal_transformation.json) for PDAL users. Given a corridor correction "
+            "(from semreg:registercorridor), LAS/LAZ files are corrected point by point at "
+            "each point's GPS time instead, with no step at segment joins.")
 
     def initAlgorithm(self, config=None):  # noqa: N802 (QGIS API name)
         p = self.addHelpedParameter
@@ -28,7 +32,8 @@ class ApplyTransformAlgorithm(SemregAlgorithm):
           "LAS/LAZ files, rasters (GeoTIFF…) and vector files (GeoPackage…) in the point "
           "cloud's coordinates.")
         p(QgsProcessingParameterFile("TRANSFORM", self.tr("Transform JSON"), extension="json"),
-          "Transform from semreg:estimatetransform (point cloud → reference).")
+          "Transform from semreg:estimatetransform (point cloud → reference), or a corridor "
+          "correction (corridor.json) from semreg:registercorridor.")
         p(QgsProcessingParameterString("SUFFIX", self.tr("Name suffix"), "_registered"),
           "Added to each input's file name for its registered copy.")
         p(QgsProcessingParameterFolderDestination("OUTPUT_FOLDER", self.tr("Output folder")),
@@ -39,12 +44,15 @@ class ApplyTransformAlgorithm(SemregAlgorithm):
 
     def run_stage(self, parameters, context, feedback):
         paths = self.parameterAsFileList(parameters, "INPUTS", context)
-        transform, crs, _ = read_transform_json(
-            self.parameterAsFile(parameters, "TRANSFORM", context))
+        source = self.parameterAsFile(parameters, "TRANSFORM", context)
         folder = self.parameterAsString(parameters, "OUTPUT_FOLDER", context)
-        outputs = apply_to_files(paths, transform, folder,
-                                 self.parameterAsString(parameters, "SUFFIX", context),
-                                 progress_for(feedback))
+        suffix = self.parameterAsString(parameters, "SUFFIX", context)
+        if is_corridor_json(source):   # varies along the drive: no single PDAL matrix
+            outputs = apply_corridor_to_files(paths, read_corridor_json(source), folder, suffix,
+                                              progress_for(feedback))
+            return {"OUTPUT_FILES": outputs, "PDAL_MATRIX": "", "OUTPUT_FOLDER": folder}
+        transform, crs, _ = read_transform_json(source)
+        outputs = apply_to_files(paths, transform, folder, suffix, progress_for(feedback))
         matrix = pdal_matrix(transform)
         write_json(os.path.join(folder, "pdal_transformation.json"),
                    {"pipeline": [{"type": "filters.transformation", "matrix": matrix}],

@@ -29,7 +29,8 @@ ALGORITHMS = [("alg_synthetic_scene", "SyntheticSceneAlgorithm"),
               ("alg_estimate_transform", "EstimateTransformAlgorithm"),
               ("alg_assess_accuracy", "AssessAccuracyAlgorithm"),
               ("alg_apply_transform", "ApplyTransformAlgorithm"),
-              ("alg_register", "RegisterAlgorithm")]
+              ("alg_register", "RegisterAlgorithm"),
+              ("alg_register_corridor", "RegisterCorridorAlgorithm")]
 MODEL_NAMES = {"registerchain": "Register, stage by stage (model)"}
 
 

@@ -1,0 +1,121 @@
+"""The corridor correction (DESIGN.md contract): affine knots along the drive, linear between.
+
+A knot carries the seven-key transform's a–f at a value of the parameter (`gps_time`, or
+`distance` along a path line). Between two knots each of a–f is interpolated linearly, so the
+correction at a point is the same blend of the two knots' mapped positions: continuous at every
+knot, and exactly the knot's affine at it. Before the first knot and after the last the end
+knots hold (constant extrapolation).
+"""
+import json
+
+import numpy as np
+
+from ..atomic import write_json
+from ..errors import InputError
+from ..transform import DIRECTION
+
+PARAMETERS = ("gps_time", "distance")
+KEYS = ("a", "b", "c", "d", "e", "f")
+CONTRACT = ("type", "crs", "direction", "parameter", "interpolation", "extrapolation", "knots",
+            "path")
+
+
+class Corridor:
+    """Knots (parameter values `at`, an (n, 6) array of a–f) and how to evaluate them."""
+
+    def __init__(self, at, coefs, crs, parameter="gps_time", path=None, knots=None, extra=None):
+        order = np.argsort(at, kind="stable")
+        self.at = np.asarray(at, float)[order]
+        self.coefs = np.asarray(coefs, float).reshape(-1, 6)[order]
+        self.crs, self.parameter, self.path = crs, parameter, path
+        self.knots = [knots[i] for i in order] if knots else [{} for _ in order]
+        self.extra = extra or {}
+
+    def coefficients(self, t):
+        """a–f at each parameter value of `t`: an (n, 6) array."""
+        t = np.asarray(t, float)
+        if len(self.at) == 1:
+            return np.repeat(self.coefs, t.size, axis=0)
+        tc = np.clip(t, self.at[0], self.at[-1])
+        i = np.clip(np.searchsorted(self.at, tc, side="right") - 1, 0, len(self.at) - 2)
+        w = ((tc - self.at[i]) / (self.at[i + 1] - self.at[i]))[:, None]
+        return (1.0 - w) * self.coefs[i] + w * self.coefs[i + 1]
+
+    def apply(self, x, y, t):
+        """Corrected (X, Y) of points (x, y) at parameter values t."""
+        x, y = np.asarray(x, float), np.asarray(y, float)
+        k = self.coefficients(t)
+        return k[:, 0] * x + k[:, 1] * y + k[:, 4], k[:, 2] * x + k[:, 3] * y + k[:, 5]
+
+    def parameter_of(self, x, y, gps_time):
+        """The parameter of points: their GPS time, or their distance along the path line."""
+        if self.parameter == "gps_time":
+            return np.asarray(gps_time, float)
+        return distance_along(self.path, x, y)
+
+    def to_dict(self):
+        knots = [{"at": float(t), **dict(zip(KEYS, map(float, c))), **meta}
+                 for t, c, meta in zip(self.at, self.coefs, self.knots)]
+        doc = {"type": "corridor", "crs": self.crs, "direction": DIRECTION,
+               "parameter": self.parameter, "interpolation": "linear",
+               "extrapolation": "constant", "knots": knots}
+        if self.path is not None:
+            doc["path"] = [list(map(float, p)) for p in self.path]
+        return {**doc, **self.extra}
+
+
+def distance_along(path, x, y):
+    """Distance of points projected on the line path[0] → path[1], from path[0]."""
+    (x0, y0), (x1, y1) = path
+    ux, uy = x1 - x0, y1 - y0
+    norm = np.hypot(ux, uy)
+    return ((np.asarray(x, float) - x0) * ux + (np.asarray(y, float) - y0) * uy) / norm
+
+
+def write_corridor_json(path, corridor):
+    write_json(path, corridor.to_dict())
+
+
+def is_corridor_json(path):
+    """Whether a JSON file holds a corridor correction (False for anything else)."""
+    try:
+        with open(path, encoding="utf-8") as fh:
+            return json.load(fh).get("type") == "corridor"
+    except (OSError, ValueError, AttributeError):
+        return False
+
+
+def read_corridor_json(path):
+    """A Corridor from its JSON; a clear error for what is not one."""
+    try:
+        with open(path, encoding="utf-8") as fh:
+            doc = json.load(fh)
+    except FileNotFoundError:
+        raise InputError(f"corridor file {path} does not exist") from None
+    except json.JSONDecodeError as exc:
+        raise InputError(f"corridor file {path} is not valid JSON ({exc})") from None
+    problem = _problem(doc)
+    if problem:
+        raise InputError(f"corridor file {path} {problem}; write it with "
+                         "semreg:registercorridor")
+    at = [k["at"] for k in doc["knots"]]
+    coefs = [[k[c] for c in KEYS] for k in doc["knots"]]
+    meta = [{k: v for k, v in knot.items() if k != "at" and k not in KEYS}
+            for knot in doc["knots"]]
+    extra = {k: v for k, v in doc.items() if k not in CONTRACT}
+    return Corridor(at, coefs, doc["crs"], doc["parameter"], doc.get("path"), meta, extra)
+
+
+def _problem(doc):
+    if not isinstance(doc, dict) or doc.get("type") != "corridor":
+        return "is not a corridor correction (type must be 'corridor')"
+    if doc.get("direction") != DIRECTION:
+        return f"has direction {doc.get('direction')!r}, expected {DIRECTION!r}"
+    if doc.get("parameter") not in PARAMETERS:
+        return f"varies along {doc.get('parameter')!r}; expected one of {PARAMETERS}"
+    if doc["parameter"] == "distance" and len(doc.get("path") or []) != 2:
+        return "varies along distance but has no path line (two points)"
+    knots = doc.get("knots") or []
+    if not knots or any(k not in knot for knot in knots for k in ("at", *KEYS)):
+        return "has no knots, or a knot without 'at' and a–f"
+    return ""

@@ -1,0 +1,74 @@
+"""What one segment's task reads: its points (streamed from the tiles it touches) and the
+ortho window under them (read by window, so only the ortho tiles under it are opened)."""
+import copy
+import os
+from dataclasses import dataclass
+
+import laspy
+import numpy as np
+from osgeo import gdal
+
+from ..atomic import atomic_path
+from ..errors import InputError
+from ..raster_io import GTIFF_OPTIONS
+from .correction import distance_along
+
+CHUNK = 1_000_000
+
+gdal.UseExceptions()
+
+
+@dataclass
+class Extract:
+    points: int
+    bounds: tuple       # xmin, ymin, xmax, ymax of the segment's points
+    centre: float       # mean parameter value of its points (where its knot goes)
+
+
+def extract_points(segment, parameter, path, out):
+    """Write the points of `segment` (parameter in [lo, hi)) to `out`; returns an Extract."""
+    writer, n, total = None, 0, 0.0
+    lo_xy, hi_xy = np.full(2, np.inf), np.full(2, -np.inf)
+    with atomic_path(out) as tmp:
+        try:
+            for tile in segment.tiles:
+                with laspy.open(os.fspath(tile)) as reader:
+                    for pts in reader.chunk_iterator(CHUNK):
+                        x, y = np.asarray(pts.x), np.asarray(pts.y)
+                        t = np.asarray(pts.gps_time) if parameter == "gps_time" else \
+                            distance_along(path, x, y)
+                        keep = (t >= segment.lo) & (t < segment.hi)
+                        if not keep.any():
+                            continue
+                        if writer is None:
+                            writer = laspy.open(tmp, mode="w", header=copy.deepcopy(reader.header),
+                                                do_compress=out.lower().endswith(".laz"))
+                        writer.write_points(pts[keep])
+                        n += int(keep.sum())
+                        total += float(t[keep].sum())
+                        lo_xy = np.minimum(lo_xy, (x[keep].min(), y[keep].min()))
+                        hi_xy = np.maximum(hi_xy, (x[keep].max(), y[keep].max()))
+        finally:
+            if writer is not None:
+                writer.close()
+        if writer is None:
+            raise InputError(f"segment {segment.index} has no points")
+    return Extract(n, (*map(float, lo_xy), *map(float, hi_xy)), total / n)
+
+
+def cut_ortho(ortho, bounds, margin, out):
+    """The ortho's pixels over `bounds` grown by `margin`, on the ortho's own grid."""
+    ds = gdal.Open(os.fspath(ortho))
+    g = ds.GetGeoTransform()
+    xmin, ymin, xmax, ymax = bounds
+    col0 = max(0, int(np.floor((xmin - margin - g[0]) / g[1])))
+    col1 = min(ds.RasterXSize, int(np.ceil((xmax + margin - g[0]) / g[1])))
+    row0 = max(0, int(np.floor((ymax + margin - g[3]) / g[5])))
+    row1 = min(ds.RasterYSize, int(np.ceil((ymin - margin - g[3]) / g[5])))
+    if col1 <= col0 or row1 <= row0:
+        raise InputError(f"the ortho {ortho} does not cover the segment's points "
+                         f"({xmin:.1f}, {ymin:.1f} – {xmax:.1f}, {ymax:.1f})")
+    with atomic_path(out) as tmp:
+        gdal.Translate(tmp, ds, srcWin=[col0, row0, col1 - col0, row1 - row0],
+                       creationOptions=GTIFF_OPTIONS)
+    ds = None

@@ -1,0 +1,149 @@
+"""`register_corridor`: a whole drive, segment by segment, into one smooth correction.
+
+The folder holds `corridor_manifest.json` (inputs, the plan, each segment's status and whether
+it is finished), `segment_NNN/` (the chain's products and `segment.json`), `segments.json`
+(per-segment transforms and verdicts) and `corridor.json` (the correction, DESIGN.md's
+contract). A rerun into the same folder with the same inputs and segmentation reuses the plan
+and skips finished segments (registered, or refused by the data: both are answers); what a
+killed run left half-written (hidden `.*.part*` files) is cleared first.
+"""
+import glob
+import json
+import os
+import time
+from dataclasses import asdict, dataclass, field
+
+from ..atomic import write_json
+from ..errors import InputError
+from ..pipeline import RegisterParams, _crs_name   # the chain's own CRS naming
+from ..progress import NO_PROGRESS
+from ..raster_io import raster_grid
+from .adjust import MAX_JUMP, build_corridor
+from .correction import write_corridor_json
+from .engine import run_tasks
+from .plan import Plan, plan_segments
+from .task import read_result, run_segment, segment_spec
+
+FILES = {"manifest": "corridor_manifest.json", "corridor": "corridor.json",
+         "segments": "segments.json"}
+FINISHED = ("ok", "refused")
+
+
+@dataclass
+class CorridorRunParams:
+    segment_length: float = 40.0       # metres of path per segment
+    margin: float = 4.0                # metres of ortho around a segment's points
+    engine: str = "auto"               # auto (Dask if installed), dask, sequential
+    workers: int = 0                   # local cluster size; 0: the machine's cores
+    scheduler: str = ""                # address of an existing Dask scheduler
+    accept_doubtful: bool = False
+    max_jump: float = MAX_JUMP
+    register: RegisterParams = field(default_factory=lambda: RegisterParams(max_rotation=5.0))
+
+
+def register_corridor(ortho, pointclouds, folder, params=None, progress=NO_PROGRESS, log=None):
+    """Register a drive piece by piece; returns (paths, manifest). `log(line)` hears of each
+    segment as it finishes."""
+    params = params or CorridorRunParams()
+    pointclouds = [os.fspath(p) for p in pointclouds]
+    if not pointclouds:
+        raise InputError("no point cloud given; pass the drive's LAS/LAZ tiles")
+    grid = raster_grid(ortho)
+    os.makedirs(folder, exist_ok=True)
+    _clear_partial(folder)
+    paths = {k: os.path.join(folder, v) for k, v in FILES.items()}
+    start = time.perf_counter()
+    manifest = _manifest_start(paths["manifest"], ortho, pointclouds, params,
+                               progress.sub(0.0, 0.05))
+    plan = Plan.from_dict(manifest["plan"])
+    reg = {**asdict(params.register), "accept_doubtful": params.accept_doubtful}
+    specs = [segment_spec(s, plan, ortho, folder, reg, params.margin) for s in plan.segments]
+    todo = [s for s in specs if not _finished(s["folder"])]
+    manifest["skipped"] = len(specs) - len(todo)
+
+    def record(result):
+        manifest["segments"][result["index"]] = _entry(result)
+        write_json(paths["manifest"], manifest, default=str)
+        if log:
+            log(_line(result))
+
+    _, manifest["engine"] = run_tasks(run_segment, todo, params.engine, params.workers,
+                                      params.scheduler, progress.sub(0.05, 0.98), record)
+    results = [read_result(s["folder"]) or _missing(s, manifest) for s in specs]
+    write_json(paths["segments"], results, default=str)
+    corridor = build_corridor(results, _crs_name(grid.crs_wkt), plan.parameter, plan.path,
+                              params.accept_doubtful, params.max_jump)
+    write_corridor_json(paths["corridor"], corridor)
+    manifest.update(corridor=paths["corridor"], flagged=corridor.extra["flagged_segments"],
+                    seconds=round(time.perf_counter() - start, 2))
+    write_json(paths["manifest"], manifest, default=str)
+    progress.set(1.0)
+    return paths, manifest
+
+
+def _manifest_start(path, ortho, pointclouds, params, progress):
+    """The manifest of this run: the previous one's plan and segments when nothing that
+    shapes them changed, else a new plan."""
+    inputs = [{"path": p, "bytes": os.path.getsize(p), "mtime": os.path.getmtime(p)}
+              for p in [os.fspath(ortho), *pointclouds]]
+    shape = {"segment_length": params.segment_length, "margin": params.margin,
+             "register": asdict(params.register), "accept_doubtful": params.accept_doubtful}
+    old = _read(path)
+    if old and old.get("inputs") == inputs and old.get("shape") == shape:
+        return old
+    _forget_segments(os.path.dirname(path))
+    plan = plan_segments(pointclouds, params.segment_length, progress)
+    return {"inputs": inputs, "shape": shape, "plan": plan.to_dict(),
+            "segments": {s.index: {"status": "pending", "finished": False}
+                         for s in plan.segments}}
+
+
+def _read(path):
+    try:
+        with open(path, encoding="utf-8") as fh:
+            doc = json.load(fh)
+    except (OSError, ValueError):
+        return None
+    doc["segments"] = {int(k): v for k, v in doc.get("segments", {}).items()}
+    return doc
+
+
+def _forget_segments(folder):
+    """Results of another plan must not pass for finished segments of this one."""
+    for result in glob.glob(os.path.join(folder, "segment_*", "segment.json")):
+        os.remove(result)
+
+
+def _finished(seg_folder):
+    result = read_result(seg_folder)
+    return result is not None and result.get("status") in FINISHED
+
+
+def _entry(result):
+    keys = ("status", "verdict", "reason", "points", "centre", "kept", "seconds",
+            "peak_rss_mb")
+    return {**{k: result.get(k) for k in keys}, "finished": result.get("status") in FINISHED}
+
+
+def _line(result):
+    """One line on a finished segment, for the user."""
+    head = f"segment {result['index']}: {result.get('status')}, verdict {result.get('verdict')}"
+    if result.get("status") == "ok":
+        return f"{head}, {result.get('kept')} kept matches, {result.get('seconds')} s"
+    return f"{head}: {str(result.get('reason', ''))[:300]}"
+
+
+def _missing(spec, manifest):
+    """A segment without a result file: its task failed twice (the manifest says why)."""
+    seg = spec["segment"]
+    entry = manifest["segments"].get(seg["index"], {})
+    return {"index": seg["index"], "lo": seg["lo"], "hi": seg["hi"], "folder": spec["folder"],
+            "status": entry.get("status", "error"), "verdict": "error",
+            "reason": entry.get("reason", "no result")}
+
+
+def _clear_partial(folder):
+    """Hidden temporaries (core/atomic.py's `.name.XXXX.part.ext`) a killed run left."""
+    for tmp in glob.glob(os.path.join(folder, "**", ".*.part*"), recursive=True):
+        if os.path.isfile(tmp):
+            os.remove(tmp)
