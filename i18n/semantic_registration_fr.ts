@@ -4,62 +4,62 @@
   <context>
     <name>ApplyTransformAlgorithm</name>
     <message>
-      <location filename="../processing/alg_apply_transform.py" line="17" />
+      <location filename="../processing/alg_apply_transform.py" line="19" />
       <source>Apply transform</source>
       <translation>Appliquer la transformation</translation>
     </message>
     <message>
-      <location filename="../processing/alg_apply_transform.py" line="18" />
-      <source>Stage 7. Writes registered copies of LAS/LAZ point clouds (streamed; every point attribute and VLR kept, header bounds and offsets updated), rasters (the affine goes into the geotransform: no resampling) and vector files. Inputs are never overwritten. Also writes the transform as a PDAL filters.transformation pipeline (pdal_transformation.json) for PDAL users.</source>
+      <location filename="../processing/alg_apply_transform.py" line="20" />
+      <source>Stage 7. Writes registered copies of LAS/LAZ point clouds (streamed; every point attribute and VLR kept, header bounds and offsets updated), rasters (the affine goes into the geotransform: no resampling) and vector files. Inputs are never overwritten. Also writes the transform as a PDAL filters.transformation pipeline (pdal_transformation.json) for PDAL users. Given a corridor correction (from semreg:registercorridor), LAS/LAZ files are corrected point by point at each point's GPS time instead, with no step at segment joins.</source>
       <translation type="unfinished" />
     </message>
     <message>
-      <location filename="../processing/alg_apply_transform.py" line="26" />
+      <location filename="../processing/alg_apply_transform.py" line="30" />
       <source>LAS/LAZ files, rasters (GeoTIFF…) and vector files (GeoPackage…) in the point cloud's coordinates.</source>
       <translation type="unfinished" />
     </message>
     <message>
-      <location filename="../processing/alg_apply_transform.py" line="26" />
+      <location filename="../processing/alg_apply_transform.py" line="30" />
       <source>Files to register</source>
       <translation type="unfinished" />
     </message>
     <message>
-      <location filename="../processing/alg_apply_transform.py" line="30" />
-      <source>Transform from semreg:estimatetransform (point cloud → reference).</source>
+      <location filename="../processing/alg_apply_transform.py" line="34" />
+      <source>Transform from semreg:estimatetransform (point cloud → reference), or a corridor correction (corridor.json) from semreg:registercorridor.</source>
       <translation type="unfinished" />
     </message>
     <message>
-      <location filename="../processing/alg_apply_transform.py" line="30" />
+      <location filename="../processing/alg_apply_transform.py" line="34" />
       <source>Transform JSON</source>
       <translation type="unfinished" />
     </message>
     <message>
-      <location filename="../processing/alg_apply_transform.py" line="32" />
+      <location filename="../processing/alg_apply_transform.py" line="37" />
       <source>Added to each input's file name for its registered copy.</source>
       <translation type="unfinished" />
     </message>
     <message>
-      <location filename="../processing/alg_apply_transform.py" line="32" />
+      <location filename="../processing/alg_apply_transform.py" line="37" />
       <source>Name suffix</source>
       <translation type="unfinished" />
     </message>
     <message>
-      <location filename="../processing/alg_apply_transform.py" line="34" />
+      <location filename="../processing/alg_apply_transform.py" line="39" />
       <source>Folder for the registered copies and the PDAL pipeline.</source>
       <translation type="unfinished" />
     </message>
     <message>
-      <location filename="../processing/alg_apply_transform.py" line="34" />
+      <location filename="../processing/alg_apply_transform.py" line="39" />
       <source>Output folder</source>
       <translation type="unfinished" />
     </message>
     <message>
-      <location filename="../processing/alg_apply_transform.py" line="37" />
+      <location filename="../processing/alg_apply_transform.py" line="42" />
       <source>Registered files</source>
       <translation type="unfinished" />
     </message>
     <message>
-      <location filename="../processing/alg_apply_transform.py" line="38" />
+      <location filename="../processing/alg_apply_transform.py" line="43" />
       <source>PDAL 4×4 matrix</source>
       <translation type="unfinished" />
     </message>
@@ -1182,6 +1182,159 @@
     </message>
   </context>
   <context>
+    <name>RegisterCorridorAlgorithm</name>
+    <message>
+      <location filename="../processing/alg_register_corridor.py" line="26" />
+      <source>Register a whole drive (corridor)</source>
+      <translation type="unfinished" />
+    </message>
+    <message>
+      <location filename="../processing/alg_register_corridor.py" line="27" />
+      <source>Registers a drive whose error drifts along it: the drive is cut into segments by GPS time (or along its main axis when the points carry no time), each segment is registered against the ortho window it touches with the full chain and its verification, and the segments' transforms become one correction that varies linearly in GPS time between segment knots, continuous at every join. Segments that were refused or disagree with their neighbours are bridged from the trusted ones and flagged. Segments run as Dask tasks (a local cluster, or an existing one); a rerun into the same folder skips finished segments. Writes corridor.json, segments.json, corridor_manifest.json and one folder per segment.</source>
+      <translation type="unfinished" />
+    </message>
+    <message>
+      <location filename="../processing/alg_register_corridor.py" line="40" />
+      <source>The UAV ortho: a GeoTIFF or a VRT over its tiles (only the tiles under a segment are read).</source>
+      <translation type="unfinished" />
+    </message>
+    <message>
+      <location filename="../processing/alg_register_corridor.py" line="40" />
+      <source>Orthophoto (reference)</source>
+      <translation type="unfinished" />
+    </message>
+    <message>
+      <location filename="../processing/alg_register_corridor.py" line="43" />
+      <source>Every LAS/LAZ tile of the drive, in the ortho's CRS.</source>
+      <translation type="unfinished" />
+    </message>
+    <message>
+      <location filename="../processing/alg_register_corridor.py" line="43" />
+      <source>Drive tiles (LAS/LAZ)</source>
+      <translation type="unfinished" />
+    </message>
+    <message>
+      <location filename="../processing/alg_register_corridor.py" line="46" />
+      <source>Folder for the corridor products; a rerun into it skips finished segments.</source>
+      <translation type="unfinished" />
+    </message>
+    <message>
+      <location filename="../processing/alg_register_corridor.py" line="46" />
+      <source>Output folder</source>
+      <translation type="unfinished" />
+    </message>
+    <message>
+      <location filename="../processing/alg_register_corridor.py" line="48" />
+      <source>Metres of path per segment: short enough that the error is nearly linear within one, long enough to hold several markings.</source>
+      <translation type="unfinished" />
+    </message>
+    <message>
+      <location filename="../processing/alg_register_corridor.py" line="48" />
+      <source>Segment length (m)</source>
+      <translation type="unfinished" />
+    </message>
+    <message>
+      <location filename="../processing/alg_register_corridor.py" line="52" />
+      <source>Cell size of the intensity rasters and of matching. Default: the ortho's pixel size.</source>
+      <translation type="unfinished" />
+    </message>
+    <message>
+      <location filename="../processing/alg_register_corridor.py" line="52" />
+      <source>Cell size (m)</source>
+      <translation type="unfinished" />
+    </message>
+    <message>
+      <location filename="../processing/alg_register_corridor.py" line="56" />
+      <source>Upper bound of the drive's position error anywhere along it.</source>
+      <translation type="unfinished" />
+    </message>
+    <message>
+      <location filename="../processing/alg_register_corridor.py" line="56" />
+      <source>Largest expected offset (m)</source>
+      <translation type="unfinished" />
+    </message>
+    <message>
+      <location filename="../processing/alg_register_corridor.py" line="59" />
+      <source>Upper bound of a segment's rotation (the heading error) searched before matching.</source>
+      <translation type="unfinished" />
+    </message>
+    <message>
+      <location filename="../processing/alg_register_corridor.py" line="59" />
+      <source>Largest rotation (°)</source>
+      <translation type="unfinished" />
+    </message>
+    <message>
+      <location filename="../processing/alg_register_corridor.py" line="63" />
+      <source>Use segments whose verification is doubtful as they are (else they are bridged from their neighbours and flagged).</source>
+      <translation type="unfinished" />
+    </message>
+    <message>
+      <location filename="../processing/alg_register_corridor.py" line="63" />
+      <source>Trust doubtful segments</source>
+      <translation type="unfinished" />
+    </message>
+    <message>
+      <location filename="../processing/alg_register_corridor.py" line="67" />
+      <source>A segment moving its centre farther than this from what its trusted neighbours say is bridged and flagged.</source>
+      <translation type="unfinished" />
+    </message>
+    <message>
+      <location filename="../processing/alg_register_corridor.py" line="67" />
+      <source>Largest disagreement with neighbours (m)</source>
+      <translation type="unfinished" />
+    </message>
+    <message>
+      <location filename="../processing/alg_register_corridor.py" line="72" />
+      <source>auto: Dask when it is installed, else one segment after the other; dask; sequential.</source>
+      <translation type="unfinished" />
+    </message>
+    <message>
+      <location filename="../processing/alg_register_corridor.py" line="72" />
+      <source>Engine</source>
+      <translation type="unfinished" />
+    </message>
+    <message>
+      <location filename="../processing/alg_register_corridor.py" line="76" />
+      <source>Worker processes of the local cluster (one thread each); 0: the machine's cores.</source>
+      <translation type="unfinished" />
+    </message>
+    <message>
+      <location filename="../processing/alg_register_corridor.py" line="76" />
+      <source>Dask workers</source>
+      <translation type="unfinished" />
+    </message>
+    <message>
+      <location filename="../processing/alg_register_corridor.py" line="79" />
+      <source>Address of an existing Dask scheduler (e.g. tcp://10.0.0.5:8786) to run the segments on instead of a local cluster; its workers must reach the files.</source>
+      <translation type="unfinished" />
+    </message>
+    <message>
+      <location filename="../processing/alg_register_corridor.py" line="79" />
+      <source>Dask scheduler address</source>
+      <translation type="unfinished" />
+    </message>
+    <message>
+      <location filename="../processing/alg_register_corridor.py" line="83" />
+      <source>Also write corrected copies of the tiles into ‹folder›/registered.</source>
+      <translation type="unfinished" />
+    </message>
+    <message>
+      <location filename="../processing/alg_register_corridor.py" line="83" />
+      <source>Write corrected LAZ</source>
+      <translation type="unfinished" />
+    </message>
+    <message>
+      <location filename="../processing/alg_register_corridor.py" line="93" />
+      <source>Flagged segments</source>
+      <translation type="unfinished" />
+    </message>
+    <message>
+      <location filename="../processing/alg_register_corridor.py" line="95" />
+      <source>Corrected tiles</source>
+      <translation type="unfinished" />
+    </message>
+  </context>
+  <context>
     <name>RegistrationDock</name>
     <message>
       <location filename="../ui/dock.py" line="108" />
@@ -1751,37 +1904,37 @@
   <context>
     <name>SemregProvider</name>
     <message>
-      <location filename="../processing/provider.py" line="33" />
+      <location filename="../processing/provider.py" line="34" />
       <source>Register, stage by stage (model)</source>
       <translation>Recalage, étape par étape (modèle)</translation>
     </message>
     <message>
-      <location filename="../processing/provider.py" line="53" />
+      <location filename="../processing/provider.py" line="54" />
       <source>needs the Python package {name}, which is not installed</source>
       <translation>a besoin du paquet Python {name}, qui n'est pas installé</translation>
     </message>
     <message>
-      <location filename="../processing/provider.py" line="55" />
+      <location filename="../processing/provider.py" line="56" />
       <source>cannot load a Python package ({error})</source>
       <translation>ne peut pas charger un paquet Python ({error})</translation>
     </message>
     <message>
-      <location filename="../processing/provider.py" line="58" />
+      <location filename="../processing/provider.py" line="59" />
       <source> (missing or unfit here: {names})</source>
       <translation> (manquants ou inadaptés ici : {names})</translation>
     </message>
     <message>
-      <location filename="../processing/provider.py" line="59" />
+      <location filename="../processing/provider.py" line="60" />
       <source>This algorithm {what}{also}. {hint}.</source>
       <translation>Cet algorithme {what}{also}. {hint}.</translation>
     </message>
     <message>
-      <location filename="../processing/provider.py" line="96" />
+      <location filename="../processing/provider.py" line="97" />
       <source>Semantic registration</source>
       <translation>Recalage sémantique</translation>
     </message>
     <message>
-      <location filename="../processing/provider.py" line="99" />
+      <location filename="../processing/provider.py" line="100" />
       <source>Semantic registration of MLS point clouds to UAV orthophotos</source>
       <translation>Recalage sémantique de nuages de points MLS sur des orthophotos de drone</translation>
     </message>

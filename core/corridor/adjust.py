@@ -45,7 +45,7 @@ def _coefs(result):
 def _why(result):
     if result.get("status") == "ok":
         return f"verification {result.get('verdict')}"
-    return f"{result.get('status')}: {result.get('reason', '')}"
+    return f"{result.get('status')}, verdict {result.get('verdict')}: {result.get('reason', '')}"
 
 
 def _none_trusted(results):
@@ -56,21 +56,29 @@ def _none_trusted(results):
 
 
 def _outliers(rows, trust, max_jump):
-    """Trusted rows whose transform disagrees with the line through their trusted
-    neighbours (one on each side) at the row's own centre point."""
+    """Trusted rows that disagree with the line through their trusted neighbours (one on
+    each side) at the row's own centre point: the worst one first, then again without it, so
+    one bad segment does not make its neighbours look bad."""
     good = [i for i, t in enumerate(trust) if t]
     out = []
-    for k in range(1, len(good) - 1):
-        i, lo, hi = good[k], good[k - 1], good[k + 1]
-        near = Corridor([rows[lo]["centre"], rows[hi]["centre"]],
-                        [_coefs(rows[lo]), _coefs(rows[hi])], "")
-        x0, y0, x1, y1 = rows[i]["bounds"]
-        cx, cy, t = (x0 + x1) / 2, (y0 + y1) / 2, rows[i]["centre"]
-        own = Corridor([t], [_coefs(rows[i])], "").apply([cx], [cy], [t])
-        theirs = near.apply([cx], [cy], [t])
-        if np.hypot(own[0] - theirs[0], own[1] - theirs[1])[0] > max_jump:
-            out.append(i)
+    while len(good) >= 3:
+        jumps = [_jump(rows, good[k - 1], good[k], good[k + 1]) for k in range(1, len(good) - 1)]
+        worst = int(np.argmax(jumps))
+        if jumps[worst] <= max_jump:
+            break
+        out.append(good.pop(worst + 1))
     return out
+
+
+def _jump(rows, lo, i, hi):
+    """How far row i's transform moves its centre point from where rows lo and hi say."""
+    near = Corridor([rows[lo]["centre"], rows[hi]["centre"]],
+                    [_coefs(rows[lo]), _coefs(rows[hi])], "")
+    x0, y0, x1, y1 = rows[i]["bounds"]
+    cx, cy, t = [(x0 + x1) / 2], [(y0 + y1) / 2], [rows[i]["centre"]]
+    own = Corridor(t, [_coefs(rows[i])], "").apply(cx, cy, t)
+    theirs = near.apply(cx, cy, t)
+    return float(np.hypot(own[0] - theirs[0], own[1] - theirs[1])[0])
 
 
 def _gap(at, trusted_at):

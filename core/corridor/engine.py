@@ -35,6 +35,8 @@ def run_tasks(fn, specs, engine="auto", workers=0, scheduler="", progress=NO_PRO
     if engine not in ENGINES:
         raise InputError(f"unknown engine {engine!r}; use one of {', '.join(ENGINES)}")
     on_result = on_result or (lambda r: None)
+    if not specs:
+        return [], {"engine": "none: nothing left to run"}
     if engine == "sequential" or (engine == "auto" and not scheduler and not dask_available()):
         return _sequential(fn, specs, progress, on_result), {"engine": "sequential"}
     if not dask_available():

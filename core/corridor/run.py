@@ -13,8 +13,8 @@ import os
 import time
 from dataclasses import asdict, dataclass, field
 
-from ..atomic import write_json
-from ..errors import InputError
+from ..atomic import check_not_input, write_json
+from ..errors import CrsError, InputError
 from ..pipeline import RegisterParams, _crs_name   # the chain's own CRS naming
 from ..progress import NO_PROGRESS
 from ..raster_io import raster_grid
@@ -49,11 +49,16 @@ def register_corridor(ortho, pointclouds, folder, params=None, progress=NO_PROGR
     if not pointclouds:
         raise InputError("no point cloud given; pass the drive's LAS/LAZ tiles")
     grid = raster_grid(ortho)
+    if not grid.crs_wkt:
+        raise CrsError(f"the ortho {ortho} has no CRS; assign it one (gdal_edit.py -a_srs "
+                       "EPSG:xxxx, or QGIS: Layer Properties › Source) and run again")
+    for name in FILES.values():
+        check_not_input(os.path.join(folder, name), [os.fspath(ortho), *pointclouds])
     os.makedirs(folder, exist_ok=True)
     _clear_partial(folder)
     paths = {k: os.path.join(folder, v) for k, v in FILES.items()}
     start = time.perf_counter()
-    manifest = _manifest_start(paths["manifest"], ortho, pointclouds, params,
+    manifest = _manifest_start(paths["manifest"], ortho, grid, pointclouds, params,
                                progress.sub(0.0, 0.05))
     plan = Plan.from_dict(manifest["plan"])
     reg = {**asdict(params.register), "accept_doubtful": params.accept_doubtful}
@@ -81,11 +86,14 @@ def register_corridor(ortho, pointclouds, folder, params=None, progress=NO_PROGR
     return paths, manifest
 
 
-def _manifest_start(path, ortho, pointclouds, params, progress):
+def _manifest_start(path, ortho, grid, pointclouds, params, progress):
     """The manifest of this run: the previous one's plan and segments when nothing that
-    shapes them changed, else a new plan."""
-    inputs = [{"path": p, "bytes": os.path.getsize(p), "mtime": os.path.getmtime(p)}
-              for p in [os.fspath(ortho), *pointclouds]]
+    shapes them changed, else a new plan. The ortho counts by its grid: GDAL keeps computed
+    statistics inside a VRT, so its bytes change when it is only read."""
+    inputs = [{"path": os.fspath(ortho), "grid": list(grid.geotransform)
+               + [grid.width, grid.height]}]
+    inputs += [{"path": p, "bytes": os.path.getsize(p), "mtime": os.path.getmtime(p)}
+               for p in pointclouds]
     shape = {"segment_length": params.segment_length, "margin": params.margin,
              "register": asdict(params.register), "accept_doubtful": params.accept_doubtful}
     old = _read(path)

@@ -19,7 +19,7 @@ QGIS_PROCESS = shutil.which("qgis_process.bin") or shutil.which("qgis_process")
 NAME = "semantic_registration"
 ALGORITHMS = ["applytransform", "assessaccuracy", "estimatetransform", "exporttrainingtiles",
               "filtermatches", "matchfeatures", "rasterizepointcloud", "register",
-              "registerchain", "segmentmarkings", "syntheticscene"]
+              "registerchain", "registercorridor", "segmentmarkings", "syntheticscene"]
 # the user's pip configuration stays out of the offline install (this machine has one)
 OFFLINE_ENV = {"PIP_CONFIG_FILE": os.devnull, "PIP_FIND_LINKS": None, "PIP_INDEX_URL": None,
                "PIP_EXTRA_INDEX_URL": None, "PIP_CONSTRAINT": None, "PYTHONPATH": None}

@@ -19,7 +19,7 @@ def test_every_algorithm_is_documented(semreg_provider):
     from semantic_registration.processing.base import SemregAlgorithm
 
     algs = [a for a in semreg_provider.algorithms() if isinstance(a, SemregAlgorithm)]
-    assert len(algs) == 10, [a.id() for a in algs]
+    assert len(algs) == 11, [a.id() for a in algs]
     for alg in algs:
         assert re.fullmatch(r"[a-z]+", alg.name()), alg.name()
         assert alg.id() == f"semreg:{alg.name()}"

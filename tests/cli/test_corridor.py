@@ -1,0 +1,138 @@
+"""A drifting drive registered piece by piece through the real qgis_process, on a local Dask
+cluster of two workers: the middle segment has no paint (refused, bridged, flagged), a rerun
+skips every finished segment, and semreg:applytransform takes the corridor correction."""
+import json
+
+import laspy
+import numpy as np
+import pytest
+
+pytestmark = pytest.mark.slow
+
+# three 40 m segments; the middle one's paint is gone (seed 2: the outer two register)
+SCENE = {"seed": 2, "length": 120.0, "cell": 0.05, "density": 200.0, "tile_length": 40.0,
+         "bare": ((0.36, 0.64),), "outage": (0.7, 30.0, 0.15), "junction_every": 80.0}
+ARGS = ["SEGMENT_LENGTH=40", "MAX_OFFSET=2", "MAX_ROTATION=2", "WORKERS=2"]
+
+
+@pytest.fixture(scope="module")
+def drive(tmp_path_factory):
+    from semantic_registration.core.synthetic.corridor import CorridorParams, generate_corridor
+
+    return generate_corridor(str(tmp_path_factory.mktemp("drive")), CorridorParams(**SCENE))
+
+
+def _register(qgis_process, drive, folder, *extra):
+    tiles = [f"POINTCLOUDS={t}" for t in drive["laz"]]
+    return qgis_process("--json", "run", "semreg:registercorridor", "--",
+                        f"ORTHO={drive['vrt']}", *tiles, *ARGS, *extra,
+                        f"OUTPUT_FOLDER={folder}")
+
+
+@pytest.fixture(scope="module")
+def run(qgis_process, drive, tmp_path_factory):
+    folder = tmp_path_factory.mktemp("corridor")
+    code, doc, _, err = _register(qgis_process, drive, folder, "WRITE_REGISTERED=true")
+    assert code == 0, err
+    return folder, doc["results"], err
+
+
+def _corridor(path):
+    from semantic_registration.core.corridor.correction import read_corridor_json
+
+    return read_corridor_json(path)
+
+
+def test_drift_corrected_along_the_drive(run, drive):
+    from semantic_registration.core.synthetic.corridor_eval import corridor_errors
+
+    folder, results, _ = run
+    manifest = json.loads((folder / "corridor_manifest.json").read_text())
+    assert manifest["engine"] == {"engine": "dask", "scheduler": "local", "workers": 2}
+    assert results["N_SEGMENTS"] == 3 and results["N_TRUSTED"] == 2
+    doc = json.loads((folder / "corridor.json").read_text())
+    assert doc["type"] == "corridor" and doc["parameter"] == "gps_time"
+    assert doc["crs"] == "EPSG:3826" and doc["direction"] == "pointcloud_to_reference"
+    errors = corridor_errors(drive["laz"], _corridor(drive["truth"]),
+                             _corridor(results["CORRIDOR"]))
+    assert errors["rms_before"] > 0.3                 # the drift is there …
+    assert errors["rms_after"] < 0.1 * errors["rms_before"]   # … and mostly gone
+    trusted = [k for k in _corridor(results["CORRIDOR"]).knots if not k["bridged"]]
+    near = [b for b in errors["bins"] if any(abs(b["t0"] + 1 - _centre(folder, k["segment"]))
+                                             < 1.5 for k in trusted)]
+    assert near and max(b["rms_after"] for b in near) < 0.05
+
+
+def _centre(folder, index):
+    return json.loads((folder / f"segment_{index:03d}" / "segment.json").read_text())["centre"]
+
+
+def test_refused_segment_is_bridged_and_flagged(run):
+    folder, results, err = run
+    assert results["FLAGGED"] == "1"
+    corridor = _corridor(results["CORRIDOR"])
+    knot = corridor.knots[1]
+    assert knot["bridged"] and knot["status"] == "refused" and knot["reason"]
+    assert "segment 1 bridged" in err
+    # its a–f are the line between the trusted neighbours at its time, not its own estimate
+    t = corridor.at
+    w = (t[1] - t[0]) / (t[2] - t[0])
+    assert np.allclose(corridor.coefs[1], (1 - w) * corridor.coefs[0] + w * corridor.coefs[2],
+                       rtol=0, atol=1e-9)
+    assert not (folder / "segment_001" / "run" / "transform.json").exists()
+
+
+def test_rerun_skips_finished_segments(run, qgis_process, drive):
+    folder, results, _ = run
+    stamps = {p: p.stat().st_mtime_ns for p in folder.glob("segment_*/segment.json")}
+    before = json.loads((folder / "corridor.json").read_text())
+    code, doc, _, err = _register(qgis_process, drive, folder)
+    assert code == 0, err
+    assert doc["results"]["N_SKIPPED"] == 3 and len(stamps) == 3
+    assert {p: p.stat().st_mtime_ns for p in stamps} == stamps
+    assert json.loads((folder / "corridor.json").read_text())["knots"] == before["knots"]
+
+
+def test_applytransform_takes_the_corridor(run, qgis_process, drive, tmp_path):
+    folder, results, _ = run
+    tile = drive["laz"][1]
+    code, doc, _, err = qgis_process("--json", "run", "semreg:applytransform", "--",
+                                     f"INPUTS={tile}", f"TRANSFORM={results['CORRIDOR']}",
+                                     f"OUTPUT_FOLDER={tmp_path}")
+    assert code == 0, err
+    mine = laspy.read(doc["results"]["OUTPUT_FILES"][0])
+    theirs = laspy.read(results["REGISTERED"][1])     # the run's own corrected copy
+    assert len(mine.points) == len(theirs.points) > 0
+    assert np.abs(np.asarray(mine.x) - np.asarray(theirs.x)).max() < 1e-6
+    original = laspy.read(tile)
+    x, y = _corridor(results["CORRIDOR"]).apply(original.x, original.y, original.gps_time)
+    assert np.hypot(mine.x - x, mine.y - y).max() < 0.001
+
+
+def test_no_step_at_segment_joins(run, drive):
+    """Points on both sides of every join are moved by the smooth correction (within 1 mm),
+    where the two segments' own transforms disagree by more than that."""
+    folder, results, _ = run
+    corridor = _corridor(results["CORRIDOR"])
+    segments = json.loads((folder / "segments.json").read_text())
+    joins = [s["hi"] for s in segments[:-1]] + list(corridor.at)
+    own = {s["index"]: s["transform"] for s in segments if s["status"] == "ok"}
+    checked = 0
+    for tile, registered in zip(drive["laz"], results["REGISTERED"]):
+        src, out = laspy.read(tile), laspy.read(registered)
+        t = np.asarray(src.gps_time)
+        for join in joins:
+            near = np.abs(t - join) < 0.05
+            if not near.any():
+                continue
+            x, y = np.asarray(src.x)[near], np.asarray(src.y)[near]
+            sx, sy = corridor.apply(x, y, t[near])
+            moved = np.hypot(np.asarray(out.x)[near] - sx, np.asarray(out.y)[near] - sy)
+            assert moved.max() < 0.001, (tile, join)
+            checked += 1
+    assert checked >= len(joins)
+    a, b = own[0], own[2]   # the two trusted segments' transforms at their shared footprint
+    x, y = np.asarray(laspy.read(drive["laz"][1]).x), np.asarray(laspy.read(drive["laz"][1]).y)
+    step = np.hypot(a["a"] * x + a["b"] * y + a["e"] - (b["a"] * x + b["b"] * y + b["e"]),
+                    a["c"] * x + a["d"] * y + a["f"] - (b["c"] * x + b["d"] * y + b["f"]))
+    assert step.min() > 0.001   # applying them piece by piece would leave steps

@@ -1,0 +1,156 @@
+"""Corridor registration's parts without QGIS: the correction, the plan, the adjustment and
+the engine (sequential and a real local Dask cluster)."""
+import json
+
+import laspy
+import numpy as np
+import pytest
+
+from semantic_registration.core.corridor.adjust import build_corridor
+from semantic_registration.core.corridor.correction import (Corridor, read_corridor_json,
+                                                             write_corridor_json)
+from semantic_registration.core.corridor.engine import dask_available, run_tasks
+from semantic_registration.core.corridor.plan import plan_segments
+from semantic_registration.core.errors import InputError, RefusedError
+from semantic_registration.core.transform import Affine
+
+X0, Y0 = 250000.0, 2650000.0
+
+
+def _coefs(affine):
+    return [affine.a, affine.b, affine.c, affine.d, affine.e, affine.f]
+
+
+def _corridor():
+    knots = [Affine.similarity(1.0, 0.02, 0.5, -0.3, about=(X0, Y0)),
+             Affine.similarity(1.0003, -0.01, 0.62, -0.2, about=(X0 + 40, Y0)),
+             Affine.similarity(0.9998, 0.0, 0.4, -0.5, about=(X0 + 80, Y0))]
+    return Corridor([2.0, 6.0, 10.0], [_coefs(k) for k in knots], "EPSG:3826"), knots
+
+
+def test_correction_is_each_knot_at_its_time_and_continuous_between(tmp_path):
+    corridor, knots = _corridor()
+    x, y = np.full(3, X0 + 30.0), np.full(3, Y0 + 5.0)
+    for t, knot in zip(corridor.at, knots):
+        got = np.ravel(corridor.apply(x[:1], y[:1], [t]))
+        assert np.allclose(got, np.ravel(knot.apply(x[:1], y[:1])), rtol=0, atol=1e-8)
+        before = corridor.apply(x[:1], y[:1], [t - 1e-7])
+        after = corridor.apply(x[:1], y[:1], [t + 1e-7])
+        assert np.hypot(before[0] - after[0], before[1] - after[1])[0] < 1e-6
+    # halfway between two knots: the mean of their mapped positions; the ends hold
+    mid = np.ravel(corridor.apply(x[:1], y[:1], [4.0]))
+    assert np.allclose(mid, np.mean([knots[0].apply(x[0], y[0]), knots[1].apply(x[0], y[0])],
+                                    axis=0), rtol=0, atol=1e-8)
+    assert np.allclose(np.ravel(corridor.apply(x[:1], y[:1], [-5.0])),
+                       knots[0].apply(x[0], y[0]), rtol=0, atol=1e-8)
+    path = tmp_path / "corridor.json"
+    write_corridor_json(path, corridor)
+    again = read_corridor_json(path)
+    assert np.array_equal(again.coefs, corridor.coefs) and again.parameter == "gps_time"
+
+
+def test_a_file_that_is_no_corridor_is_named(tmp_path):
+    path = tmp_path / "t.json"
+    path.write_text(json.dumps({"type": "affine", "a": 1}))
+    with pytest.raises(InputError, match="t.json is not a corridor"):
+        read_corridor_json(path)
+
+
+def _tile(path, x, y, t=None):
+    header = laspy.LasHeader(point_format=6 if t is not None else 0, version="1.4")
+    header.scales, header.offsets = [0.001] * 3, [X0, Y0, 0.0]
+    las = laspy.LasData(header)
+    las.x, las.y, las.z = x, y, np.zeros_like(x)
+    if t is not None:
+        las.gps_time = t
+    las.write(str(path))
+    return str(path)
+
+
+def test_plan_cuts_by_gps_time_and_lists_only_the_tiles_a_segment_touches(tmp_path):
+    t = np.linspace(0.0, 12.0, 24001)             # 10 m/s along x for 120 m
+    x, y = X0 + 10.0 * t, Y0 + np.sin(t) * 3.0
+    tiles = [_tile(tmp_path / f"t{k}.laz", x[m], y[m], t[m])
+             for k, m in enumerate([x < X0 + 60, x >= X0 + 60])]
+    plan = plan_segments(tiles, 40.0)
+    assert plan.parameter == "gps_time" and len(plan.segments) >= 3
+    edges = [(s.lo, s.hi) for s in plan.segments]
+    assert edges[0][0] <= 0.0 and edges[-1][1] > 12.0
+    assert all(a[1] == b[0] for a, b in zip(edges, edges[1:]))    # no gap, no overlap
+    assert plan.segments[0].tiles == [tiles[0]] and plan.segments[-1].tiles == [tiles[1]]
+
+
+def test_plan_without_gps_time_goes_along_the_drive_axis(tmp_path):
+    s = np.linspace(0.0, 100.0, 5001)
+    x, y = X0 + s * 0.6, Y0 + s * 0.8                  # a drive heading 53° off east
+    plan = plan_segments([_tile(tmp_path / "a.las", x, y)], 25.0)
+    assert plan.parameter == "distance" and len(plan.segments) == 4
+    (ax, ay), (bx, by) = plan.path
+    assert np.hypot(bx - ax, by - ay) == pytest.approx(100.0, abs=0.01)
+    assert abs((bx - ax) * 0.8 - (by - ay) * 0.6) < 0.01        # along the drive
+
+
+def _result(i, centre, affine, status="ok", verdict="ok"):
+    return {"index": i, "centre": centre, "points": 1000, "status": status, "verdict": verdict,
+            "bounds": (X0 + 40 * i, Y0, X0 + 40 * i + 40, Y0 + 60), "kept": 50,
+            "transform": dict(zip("abcdef", _coefs(affine))), "reason": "too few markings"}
+
+
+def test_refused_and_outlying_segments_are_bridged_and_flagged():
+    shift = [Affine.similarity(1.0, 0.0, 0.5 + 0.01 * i, -0.3) for i in range(5)]
+    results = [_result(0, 2.0, shift[0]), _result(1, 6.0, shift[1], "refused", "failed"),
+               _result(2, 10.0, Affine.similarity(1.0, 0.0, 1.5, -0.3)),   # 1 m off
+               _result(3, 14.0, shift[3]), _result(4, 18.0, shift[4], verdict="doubtful")]
+    corridor = build_corridor(results, "EPSG:3826", "gps_time", None)
+    flags = {k["segment"]: k for k in corridor.knots}
+    assert corridor.extra["flagged_segments"] == [1, 2, 4]
+    assert "failed" in flags[1]["reason"] and "neighbours" in flags[2]["reason"]
+    assert "doubtful" in flags[4]["reason"]
+    x, y = np.array([X0 + 100.0]), np.array([Y0 + 30.0])
+    for t in (6.0, 10.0):       # bridged: the line between segments 0 and 3
+        gx, _ = corridor.apply(x, y, [t])
+        assert gx[0] - x[0] == pytest.approx(0.5 + 0.03 * (t - 2.0) / 12.0, abs=1e-9)
+    gx, _ = corridor.apply(x, y, [18.0])    # after the last trusted knot: it holds
+    assert gx[0] - x[0] == pytest.approx(0.53, abs=1e-9)
+    accepted = build_corridor(results, "EPSG:3826", "gps_time", None, accept_doubtful=True)
+    assert accepted.extra["flagged_segments"] == [1, 2]
+
+
+def test_no_trusted_segment_is_refused_with_the_reasons():
+    results = [_result(0, 2.0, Affine(), "refused", "failed")]
+    with pytest.raises(RefusedError, match="segment 0: refused, verdict failed: too few markings"):
+        build_corridor(results, "EPSG:3826", "gps_time", None)
+
+
+def _spec(i, payload):
+    return {"segment": {"index": i, "lo": float(i), "hi": i + 1.0, "tiles": []},
+            "folder": f"segment_{i:03d}", "payload": payload}
+
+
+def test_sequential_engine_retries_once_and_carries_on():
+    calls = []
+
+    def flaky(spec):
+        calls.append(spec["segment"]["index"])
+        if spec["payload"] == "always" or (spec["payload"] == "once" and calls.count(1) == 1):
+            raise OSError("disk went away")
+        return {"index": spec["segment"]["index"], "status": "ok"}
+
+    specs = [_spec(0, "fine"), _spec(1, "once"), _spec(2, "always"), _spec(3, "fine")]
+    results, about = run_tasks(flaky, specs, engine="sequential")
+    assert about == {"engine": "sequential"}
+    assert [r["status"] for r in results] == ["ok", "ok", "error", "ok"]
+    assert calls == [0, 1, 1, 2, 2, 3] and "disk went away" in results[2]["reason"]
+
+
+@pytest.mark.skipif(not dask_available(), reason="dask.distributed is not installed")
+def test_dask_engine_reports_a_failed_task_without_stopping_the_others():
+    # json.dumps: a real function the workers can import; a set cannot be serialised
+    specs = [_spec(0, "fine"), _spec(1, {1, 2}), _spec(2, "fine")]
+    seen = []
+    results, about = run_tasks(json.dumps, specs, engine="dask", workers=2,
+                               on_result=seen.append)
+    assert about["engine"] == "dask" and about["workers"] == 2
+    assert json.loads(results[0])["payload"] == "fine" and json.loads(results[2])
+    assert results[1]["status"] == "error" and "set" in results[1]["reason"]
+    assert len(seen) == 3
