@@ -154,3 +154,31 @@ def test_dask_engine_reports_a_failed_task_without_stopping_the_others():
     assert json.loads(results[0])["payload"] == "fine" and json.loads(results[2])
     assert results[1]["status"] == "error" and "set" in results[1]["reason"]
     assert len(seen) == 3
+
+
+def test_applied_point_by_point_across_chunks_and_joins(tmp_path):
+    from semantic_registration.core.apply_corridor import apply_corridor_to_las
+
+    corridor, _ = _corridor()
+    t = np.linspace(0.0, 12.0, 12001)
+    x, y = X0 + 10.0 * t, Y0 + 3.0 * np.cos(t)
+    src = _tile(tmp_path / "d.laz", x, y, t)
+    dst = tmp_path / "out" / "d.laz"
+    assert apply_corridor_to_las(src, str(dst), corridor, chunk_size=777) == len(t)
+    out, inp = laspy.read(str(dst)), laspy.read(src)
+    x, y = np.asarray(inp.x), np.asarray(inp.y)      # as stored: millimetres
+    ex, ey = corridor.apply(x, y, inp.gps_time)
+    assert np.hypot(out.x - ex, out.y - ey).max() < 0.001
+    assert np.array_equal(out.gps_time, inp.gps_time)
+    # the shift it applied changes smoothly: no jump between neighbouring points anywhere
+    moved = np.hypot(np.diff(out.x - x), np.diff(out.y - y))
+    assert moved.max() < 0.0015
+
+
+def test_a_cloud_without_gps_time_is_refused_by_name(tmp_path):
+    from semantic_registration.core.apply_corridor import apply_corridor_to_las
+
+    src = _tile(tmp_path / "plain.las", np.array([X0, X0 + 1]), np.array([Y0, Y0]))
+    with pytest.raises(InputError, match="plain.las has no GPS time"):
+        apply_corridor_to_las(src, str(tmp_path / "out.las"), _corridor()[0])
+    assert not (tmp_path / "out.las").exists()
