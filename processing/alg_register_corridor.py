@@ -32,7 +32,8 @@ class RegisterCorridorAlgorithm(SemregAlgorithm):
             "that were refused or disagree with their neighbours are bridged from the trusted "
             "ones and flagged. Segments run as Dask tasks (a local cluster, or an existing "
             "one); a rerun into the same folder skips finished segments. Writes corridor.json, "
-            "segments.json, corridor_manifest.json and one folder per segment.")
+            "segments.json, corridor_manifest.json, corridor_report.html (the drift plot) and "
+            "one folder per segment.")
 
     def initAlgorithm(self, config=None):  # noqa: N802 (QGIS API name)
         d, r = CorridorRunParams(), RegisterParams(max_rotation=5.0)
@@ -85,7 +86,8 @@ class RegisterCorridorAlgorithm(SemregAlgorithm):
           "Also write corrected copies of the tiles into ‹folder›/registered.")
         for name, label in (("CORRIDOR", "Corridor correction (JSON)"),
                             ("SEGMENTS", "Segment results (JSON)"),
-                            ("MANIFEST", "Corridor manifest")):
+                            ("MANIFEST", "Corridor manifest"),
+                            ("REPORT", "Drift plot and segments (HTML)")):
             self.addOutput(QgsProcessingOutputFile(name, self.tr(label)))
         for name, label in (("N_SEGMENTS", "Segments"), ("N_TRUSTED", "Trusted segments"),
                             ("N_SKIPPED", "Segments skipped (finished before)")):
@@ -111,6 +113,7 @@ class RegisterCorridorAlgorithm(SemregAlgorithm):
                                      f"{knot['reason']}", fatalError=False)
         out = {"OUTPUT_FOLDER": folder, "CORRIDOR": paths["corridor"],
                "SEGMENTS": paths["segments"], "MANIFEST": paths["manifest"],
+               "REPORT": paths["report"],
                "N_SEGMENTS": len(manifest["segments"]),
                "N_TRUSTED": corridor.extra["trusted_segments"],
                "N_SKIPPED": manifest["skipped"], "FLAGGED": ",".join(map(str, flagged)),

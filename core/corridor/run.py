@@ -2,10 +2,11 @@
 
 The folder holds `corridor_manifest.json` (inputs, the plan, each segment's status and whether
 it is finished), `segment_NNN/` (the chain's products and `segment.json`), `segments.json`
-(per-segment transforms and verdicts) and `corridor.json` (the correction, DESIGN.md's
-contract). A rerun into the same folder with the same inputs and segmentation reuses the plan
-and skips finished segments (registered, or refused by the data: both are answers); what a
-killed run left half-written (hidden `.*.part*` files) is cleared first.
+(per-segment transforms and verdicts), `corridor.json` (the correction, DESIGN.md's
+contract) and `corridor_report.html` (the drift plot and the segments). A rerun into the
+same folder with the same inputs and segmentation reuses the plan and skips finished
+segments (registered, or refused by the data: both are answers); what a killed run left
+half-written (hidden `.*.part*` files) is cleared first.
 """
 import glob
 import json
@@ -22,10 +23,11 @@ from .adjust import MAX_JUMP, build_corridor
 from .correction import write_corridor_json
 from .engine import run_tasks
 from .plan import Plan, plan_segments
+from .plot import write_corridor_report
 from .task import read_result, run_segment, segment_spec
 
 FILES = {"manifest": "corridor_manifest.json", "corridor": "corridor.json",
-         "segments": "segments.json"}
+         "segments": "segments.json", "report": "corridor_report.html"}
 FINISHED = ("ok", "refused")
 
 
@@ -79,6 +81,7 @@ def register_corridor(ortho, pointclouds, folder, params=None, progress=NO_PROGR
     corridor = build_corridor(results, _crs_name(grid.crs_wkt), plan.parameter, plan.path,
                               params.accept_doubtful, params.max_jump)
     write_corridor_json(paths["corridor"], corridor)
+    write_corridor_report(paths["report"], corridor, results)
     manifest.update(corridor=paths["corridor"], flagged=corridor.extra["flagged_segments"],
                     seconds=round(time.perf_counter() - start, 2))
     write_json(paths["manifest"], manifest, default=str)

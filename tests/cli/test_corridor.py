@@ -80,6 +80,8 @@ def test_refused_segment_is_bridged_and_flagged(run):
     assert np.allclose(corridor.coefs[1], (1 - w) * corridor.coefs[0] + w * corridor.coefs[2],
                        rtol=0, atol=1e-9)
     assert not (folder / "segment_001" / "run" / "transform.json").exists()
+    report = (folder / "corridor_report.html").read_text()
+    assert report.count("<svg") == 1 and report.count("<td>yes</td>") == 1
 
 
 def test_rerun_skips_finished_segments(run, qgis_process, drive):
