@@ -59,6 +59,9 @@ def register_corridor(ortho, pointclouds, folder, params=None, progress=NO_PROGR
     os.makedirs(folder, exist_ok=True)
     _clear_partial(folder)
     paths = {k: os.path.join(folder, v) for k, v in FILES.items()}
+    for key in ("corridor", "segments", "report"):   # a refused run must not leave old ones
+        if os.path.exists(paths[key]):
+            os.remove(paths[key])
     start = time.perf_counter()
     manifest = _manifest_start(paths["manifest"], ortho, grid, pointclouds, params,
                                progress.sub(0.0, 0.05))
