@@ -1190,146 +1190,146 @@
     </message>
     <message>
       <location filename="../processing/alg_register_corridor.py" line="27" />
-      <source>Registers a drive whose error drifts along it: the drive is cut into segments by GPS time (or along its main axis when the points carry no time), each segment is registered against the ortho window it touches with the full chain and its verification, and the segments' transforms become one correction that varies linearly in GPS time between segment knots, continuous at every join. Segments that were refused or disagree with their neighbours are bridged from the trusted ones and flagged. Segments run as Dask tasks (a local cluster, or an existing one); a rerun into the same folder skips finished segments. Writes corridor.json, segments.json, corridor_manifest.json and one folder per segment.</source>
+      <source>Registers a drive whose error drifts along it: the drive is cut into segments by GPS time (or along its main axis when the points carry no time), each segment is registered against the ortho window it touches with the full chain and its verification, and the segments' transforms become one correction that varies linearly in GPS time between segment knots, continuous at every join. Segments that were refused or disagree with their neighbours are bridged from the trusted ones and flagged. Segments run as Dask tasks (a local cluster, or an existing one); a rerun into the same folder skips finished segments. Writes corridor.json, segments.json, corridor_manifest.json, corridor_report.html (the drift plot) and one folder per segment.</source>
       <translation type="unfinished" />
     </message>
     <message>
-      <location filename="../processing/alg_register_corridor.py" line="40" />
+      <location filename="../processing/alg_register_corridor.py" line="41" />
       <source>The UAV ortho: a GeoTIFF or a VRT over its tiles (only the tiles under a segment are read).</source>
       <translation type="unfinished" />
     </message>
     <message>
-      <location filename="../processing/alg_register_corridor.py" line="40" />
+      <location filename="../processing/alg_register_corridor.py" line="41" />
       <source>Orthophoto (reference)</source>
       <translation type="unfinished" />
     </message>
     <message>
-      <location filename="../processing/alg_register_corridor.py" line="43" />
+      <location filename="../processing/alg_register_corridor.py" line="44" />
       <source>Every LAS/LAZ tile of the drive, in the ortho's CRS.</source>
       <translation type="unfinished" />
     </message>
     <message>
-      <location filename="../processing/alg_register_corridor.py" line="43" />
+      <location filename="../processing/alg_register_corridor.py" line="44" />
       <source>Drive tiles (LAS/LAZ)</source>
       <translation type="unfinished" />
     </message>
     <message>
-      <location filename="../processing/alg_register_corridor.py" line="46" />
+      <location filename="../processing/alg_register_corridor.py" line="47" />
       <source>Folder for the corridor products; a rerun into it skips finished segments.</source>
       <translation type="unfinished" />
     </message>
     <message>
-      <location filename="../processing/alg_register_corridor.py" line="46" />
+      <location filename="../processing/alg_register_corridor.py" line="47" />
       <source>Output folder</source>
       <translation type="unfinished" />
     </message>
     <message>
-      <location filename="../processing/alg_register_corridor.py" line="48" />
+      <location filename="../processing/alg_register_corridor.py" line="49" />
       <source>Metres of path per segment: short enough that the error is nearly linear within one, long enough to hold several markings.</source>
       <translation type="unfinished" />
     </message>
     <message>
-      <location filename="../processing/alg_register_corridor.py" line="48" />
+      <location filename="../processing/alg_register_corridor.py" line="49" />
       <source>Segment length (m)</source>
       <translation type="unfinished" />
     </message>
     <message>
-      <location filename="../processing/alg_register_corridor.py" line="52" />
+      <location filename="../processing/alg_register_corridor.py" line="53" />
       <source>Cell size of the intensity rasters and of matching. Default: the ortho's pixel size.</source>
       <translation type="unfinished" />
     </message>
     <message>
-      <location filename="../processing/alg_register_corridor.py" line="52" />
+      <location filename="../processing/alg_register_corridor.py" line="53" />
       <source>Cell size (m)</source>
       <translation type="unfinished" />
     </message>
     <message>
-      <location filename="../processing/alg_register_corridor.py" line="56" />
+      <location filename="../processing/alg_register_corridor.py" line="57" />
       <source>Upper bound of the drive's position error anywhere along it.</source>
       <translation type="unfinished" />
     </message>
     <message>
-      <location filename="../processing/alg_register_corridor.py" line="56" />
+      <location filename="../processing/alg_register_corridor.py" line="57" />
       <source>Largest expected offset (m)</source>
       <translation type="unfinished" />
     </message>
     <message>
-      <location filename="../processing/alg_register_corridor.py" line="59" />
+      <location filename="../processing/alg_register_corridor.py" line="60" />
       <source>Upper bound of a segment's rotation (the heading error) searched before matching.</source>
       <translation type="unfinished" />
     </message>
     <message>
-      <location filename="../processing/alg_register_corridor.py" line="59" />
+      <location filename="../processing/alg_register_corridor.py" line="60" />
       <source>Largest rotation (°)</source>
       <translation type="unfinished" />
     </message>
     <message>
-      <location filename="../processing/alg_register_corridor.py" line="63" />
+      <location filename="../processing/alg_register_corridor.py" line="64" />
       <source>Use segments whose verification is doubtful as they are (else they are bridged from their neighbours and flagged).</source>
       <translation type="unfinished" />
     </message>
     <message>
-      <location filename="../processing/alg_register_corridor.py" line="63" />
+      <location filename="../processing/alg_register_corridor.py" line="64" />
       <source>Trust doubtful segments</source>
       <translation type="unfinished" />
     </message>
     <message>
-      <location filename="../processing/alg_register_corridor.py" line="67" />
+      <location filename="../processing/alg_register_corridor.py" line="68" />
       <source>A segment moving its centre farther than this from what its trusted neighbours say is bridged and flagged.</source>
       <translation type="unfinished" />
     </message>
     <message>
-      <location filename="../processing/alg_register_corridor.py" line="67" />
+      <location filename="../processing/alg_register_corridor.py" line="68" />
       <source>Largest disagreement with neighbours (m)</source>
       <translation type="unfinished" />
     </message>
     <message>
-      <location filename="../processing/alg_register_corridor.py" line="72" />
+      <location filename="../processing/alg_register_corridor.py" line="73" />
       <source>auto: Dask when it is installed, else one segment after the other; dask; sequential.</source>
       <translation type="unfinished" />
     </message>
     <message>
-      <location filename="../processing/alg_register_corridor.py" line="72" />
+      <location filename="../processing/alg_register_corridor.py" line="73" />
       <source>Engine</source>
       <translation type="unfinished" />
     </message>
     <message>
-      <location filename="../processing/alg_register_corridor.py" line="76" />
+      <location filename="../processing/alg_register_corridor.py" line="77" />
       <source>Worker processes of the local cluster (one thread each); 0: the machine's cores.</source>
       <translation type="unfinished" />
     </message>
     <message>
-      <location filename="../processing/alg_register_corridor.py" line="76" />
+      <location filename="../processing/alg_register_corridor.py" line="77" />
       <source>Dask workers</source>
       <translation type="unfinished" />
     </message>
     <message>
-      <location filename="../processing/alg_register_corridor.py" line="79" />
+      <location filename="../processing/alg_register_corridor.py" line="80" />
       <source>Address of an existing Dask scheduler (e.g. tcp://10.0.0.5:8786) to run the segments on instead of a local cluster; its workers must reach the files.</source>
       <translation type="unfinished" />
     </message>
     <message>
-      <location filename="../processing/alg_register_corridor.py" line="79" />
+      <location filename="../processing/alg_register_corridor.py" line="80" />
       <source>Dask scheduler address</source>
       <translation type="unfinished" />
     </message>
     <message>
-      <location filename="../processing/alg_register_corridor.py" line="83" />
+      <location filename="../processing/alg_register_corridor.py" line="84" />
       <source>Also write corrected copies of the tiles into ‹folder›/registered.</source>
       <translation type="unfinished" />
     </message>
     <message>
-      <location filename="../processing/alg_register_corridor.py" line="83" />
+      <location filename="../processing/alg_register_corridor.py" line="84" />
       <source>Write corrected LAZ</source>
       <translation type="unfinished" />
     </message>
     <message>
-      <location filename="../processing/alg_register_corridor.py" line="93" />
+      <location filename="../processing/alg_register_corridor.py" line="95" />
       <source>Flagged segments</source>
       <translation type="unfinished" />
     </message>
     <message>
-      <location filename="../processing/alg_register_corridor.py" line="95" />
+      <location filename="../processing/alg_register_corridor.py" line="97" />
       <source>Corrected tiles</source>
       <translation type="unfinished" />
     </message>
