@@ -137,4 +137,5 @@ def test_no_step_at_segment_joins(run, drive):
     x, y = np.asarray(laspy.read(drive["laz"][1]).x), np.asarray(laspy.read(drive["laz"][1]).y)
     step = np.hypot(a["a"] * x + a["b"] * y + a["e"] - (b["a"] * x + b["b"] * y + b["e"]),
                     a["c"] * x + a["d"] * y + a["f"] - (b["c"] * x + b["d"] * y + b["f"]))
-    assert step.min() > 0.001   # applying them piece by piece would leave steps
+    # applying them piece by piece would leave steps (two affines agree only along a line)
+    assert np.median(step) > 0.001

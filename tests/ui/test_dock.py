@@ -119,7 +119,8 @@ def _check_chain(folder, test_scene, cp_layer):
     found, _, doc = read_transform_json(f["transform"])
     kept, _ = read_matches(f["kept"])
     assert doc["refinement"]["applied"]
-    refit = refine_fit(fit_transform(kept.src, kept.dst, doc["model"]), kept,
+    chosen = "auto" if doc.get("model_selection") else doc["model"]   # as the run was asked
+    refit = refine_fit(fit_transform(kept.src, kept.dst, chosen), kept,
                        f["ortho_semantic"], f["intensity_semantic"],
                        coverage=f["intensity"])[0].transform
     probe = np.array(raster_grid(test_scene["ortho"]).bounds).reshape(2, 2).mean(axis=0)
