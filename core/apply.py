@@ -20,14 +20,18 @@ gdal.UseExceptions()
 ogr.UseExceptions()
 
 
+def open_las(src):
+    """laspy's reader of a LAS/LAZ file; InputError naming it when it cannot be read."""
+    try:
+        return laspy.open(os.fspath(src))
+    except (laspy.LaspyException, OSError, ValueError) as exc:
+        raise InputError(f"point cloud {src} cannot be read ({exc})") from None
+
+
 def apply_to_las(src, dst, transform, chunk_size=1_000_000, progress=NO_PROGRESS):
     """Write a registered copy of a LAS/LAZ file; returns the number of points written."""
     check_not_input(dst, [src])
-    try:
-        reader = laspy.open(os.fspath(src))
-    except (laspy.LaspyException, OSError, ValueError) as exc:
-        raise InputError(f"point cloud {src} cannot be read ({exc})") from None
-    with reader, atomic_path(dst) as tmp:
+    with open_las(src) as reader, atomic_path(dst) as tmp:
         header = copy.deepcopy(reader.header)
         ox, oy = transform.apply(header.offsets[0], header.offsets[1])
         header.offsets = np.array([round(float(ox), 3), round(float(oy), 3), header.offsets[2]])

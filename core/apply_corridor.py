@@ -12,7 +12,7 @@ import os
 import laspy
 import numpy as np
 
-from .apply import POINT_CLOUD_EXT, registered_name
+from .apply import POINT_CLOUD_EXT, open_las, registered_name
 from .atomic import atomic_path, check_not_input
 from .errors import InputError
 from .progress import NO_PROGRESS
@@ -21,11 +21,7 @@ from .progress import NO_PROGRESS
 def apply_corridor_to_las(src, dst, corridor, chunk_size=1_000_000, progress=NO_PROGRESS):
     """Write a corrected copy of a LAS/LAZ file; returns the number of points written."""
     check_not_input(dst, [src])
-    try:
-        reader = laspy.open(os.fspath(src))
-    except (laspy.LaspyException, OSError, ValueError) as exc:
-        raise InputError(f"point cloud {src} cannot be read ({exc})") from None
-    with reader, atomic_path(dst) as tmp:
+    with open_las(src) as reader, atomic_path(dst) as tmp:
         if corridor.parameter == "gps_time" and \
                 "gps_time" not in reader.header.point_format.dimension_names:
             raise InputError(f"point cloud {src} has no GPS time, and the corridor correction "

@@ -81,15 +81,20 @@ def write_transform_json(path, affine, crs, **extra):
     return doc
 
 
-def read_transform_json(path):
-    """Read a transform JSON; returns (Affine, crs, the whole document)."""
+def read_json(path, what):
+    """The JSON document in `path`; InputError naming `what` when it is missing or no JSON."""
     try:
         with open(path, encoding="utf-8") as fh:
-            doc = json.load(fh)
+            return json.load(fh)
     except FileNotFoundError:
-        raise InputError(f"transform file {path} does not exist") from None
+        raise InputError(f"{what} {path} does not exist") from None
     except json.JSONDecodeError as exc:
-        raise InputError(f"transform file {path} is not valid JSON ({exc})") from None
+        raise InputError(f"{what} {path} is not valid JSON ({exc})") from None
+
+
+def read_transform_json(path):
+    """Read a transform JSON; returns (Affine, crs, the whole document)."""
+    doc = read_json(path, "transform file")
     missing = [k for k in REQUIRED_KEYS if k not in doc]
     if missing:
         raise InputError(f"transform file {path} lacks the keys {', '.join(missing)}; "

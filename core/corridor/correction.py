@@ -12,7 +12,7 @@ import numpy as np
 
 from ..atomic import write_json
 from ..errors import InputError
-from ..transform import DIRECTION
+from ..transform import DIRECTION, read_json
 
 PARAMETERS = ("gps_time", "distance")
 KEYS = ("a", "b", "c", "d", "e", "f")
@@ -87,13 +87,7 @@ def is_corridor_json(path):
 
 def read_corridor_json(path):
     """A Corridor from its JSON; a clear error for what is not one."""
-    try:
-        with open(path, encoding="utf-8") as fh:
-            doc = json.load(fh)
-    except FileNotFoundError:
-        raise InputError(f"corridor file {path} does not exist") from None
-    except json.JSONDecodeError as exc:
-        raise InputError(f"corridor file {path} is not valid JSON ({exc})") from None
+    doc = read_json(path, "corridor file")
     problem = _problem(doc)
     if problem:
         raise InputError(f"corridor file {path} {problem}; write it with "
