@@ -170,82 +170,82 @@
       <translation type="unfinished" />
     </message>
     <message>
-      <location filename="../processing/alg_estimate_transform.py" line="57" />
+      <location filename="../processing/alg_estimate_transform.py" line="58" />
       <source>The point cloud's intensity raster: with it, the refinement compares only the cells the point cloud covers (a marking the drive half saw would pull a window).</source>
       <translation type="unfinished" />
     </message>
     <message>
-      <location filename="../processing/alg_estimate_transform.py" line="57" />
+      <location filename="../processing/alg_estimate_transform.py" line="58" />
       <source>Target raster (intensity)</source>
       <translation type="unfinished" />
     </message>
     <message>
-      <location filename="../processing/alg_estimate_transform.py" line="61" />
+      <location filename="../processing/alg_estimate_transform.py" line="62" />
       <source>The prior of the verification's search over the whole overlap: the point cloud's largest shift at the centre of its data.</source>
       <translation type="unfinished" />
     </message>
     <message>
-      <location filename="../processing/alg_estimate_transform.py" line="61" />
+      <location filename="../processing/alg_estimate_transform.py" line="62" />
       <source>Largest expected offset (m)</source>
       <translation type="unfinished" />
     </message>
     <message>
-      <location filename="../processing/alg_estimate_transform.py" line="66" />
+      <location filename="../processing/alg_estimate_transform.py" line="67" />
       <source>... and its largest rotation about that centre.</source>
       <translation type="unfinished" />
     </message>
     <message>
-      <location filename="../processing/alg_estimate_transform.py" line="66" />
+      <location filename="../processing/alg_estimate_transform.py" line="67" />
       <source>Largest rotation (°)</source>
       <translation type="unfinished" />
     </message>
     <message>
-      <location filename="../processing/alg_estimate_transform.py" line="70" />
+      <location filename="../processing/alg_estimate_transform.py" line="71" />
       <source>Write a transform the verification doubts (or could not verify, without the semantic rasters), after checking it yourself. A failed one is never written.</source>
       <translation type="unfinished" />
     </message>
     <message>
-      <location filename="../processing/alg_estimate_transform.py" line="70" />
+      <location filename="../processing/alg_estimate_transform.py" line="71" />
       <source>Accept a doubtful transform</source>
       <translation type="unfinished" />
     </message>
     <message>
-      <location filename="../processing/alg_estimate_transform.py" line="74" />
+      <location filename="../processing/alg_estimate_transform.py" line="75" />
       <source>The transform file read by semreg:assessaccuracy and semreg:applytransform.</source>
       <translation type="unfinished" />
     </message>
     <message>
-      <location filename="../processing/alg_estimate_transform.py" line="74" />
+      <location filename="../processing/alg_estimate_transform.py" line="75" />
       <source>Transform JSON</source>
       <translation type="unfinished" />
     </message>
     <message>
-      <location filename="../processing/alg_estimate_transform.py" line="77" />
+      <location filename="../processing/alg_estimate_transform.py" line="78" />
       <source>Residual vectors</source>
       <translation type="unfinished" />
     </message>
     <message>
-      <location filename="../processing/alg_estimate_transform.py" line="81" />
+      <location filename="../processing/alg_estimate_transform.py" line="82" />
       <source>Lines from each match's reference point to where the transform puts its point-cloud point (fields dx, dy, residual).</source>
       <translation type="unfinished" />
     </message>
     <message>
-      <location filename="../processing/alg_estimate_transform.py" line="83" />
+      <location filename="../processing/alg_estimate_transform.py" line="84" />
       <source>The matches used, as a QGIS Georeferencer .points file.</source>
       <translation type="unfinished" />
     </message>
     <message>
-      <location filename="../processing/alg_estimate_transform.py" line="83" />
+      <location filename="../processing/alg_estimate_transform.py" line="84" />
       <source>Georeferencer .points file</source>
       <translation type="unfinished" />
     </message>
     <message>
-      <location filename="../processing/alg_estimate_transform.py" line="89" />
+      <location filename="../processing/alg_estimate_transform.py" line="90" />
       <source>Warnings</source>
       <translation type="unfinished" />
     </message>
     <message>
-      <location filename="../processing/alg_estimate_transform.py" line="90" />
+      <location filename="../processing/alg_estimate_transform.py" line="91" />
       <source>Verification verdict</source>
       <translation type="unfinished" />
     </message>

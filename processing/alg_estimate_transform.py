@@ -51,9 +51,10 @@ class EstimateTransformAlgorithm(SemregAlgorithm):
               f"Class raster of the {what} from semreg:segmentmarkings. With both given, the "
               "fit is refined to sub-pixel accuracy: keypoints sit on whole pixels, so the "
               "matches lean towards the alignment they were found through; ECC aligns the two "
-              "semantic images window by window (8 m at 2 cm) through the fitted transform and "
-              "the transform is fitted again on the window centres (on the demo scene: "
-              "check-point RMSE 2.4 → 1.0 cm).")
+              "sensors' paint window by window (2.5 m, overlapping by half) through the fitted "
+              "transform, each window counting in the directions its paint fixes, and the "
+              "transform is fitted again on the window centres (with MODEL auto: an affine "
+              "drawn towards the similarity).")
         p(QgsProcessingParameterRasterLayer("TARGET", self.tr("Target raster (intensity)"),
                                             optional=True),
           "The point cloud's intensity raster: with it, the refinement compares only the "
