@@ -167,8 +167,6 @@ def _solve(src, dst, model, information, distortion, spread):
     f = local.f + o_d[1] - (local.c * o_s[0] + local.d * o_s[1])
     transform = Affine(local.a, local.b, local.c, local.d, e, f)
     resid = np.column_stack(transform.apply(src[:, 0], src[:, 1])) - dst
-    if information is None:
-        sigma0 = float(np.sqrt(np.sum(resid ** 2) / dof)) if dof > 0 else float("nan")
     cov = np.linalg.pinv(normal) * (sigma0 ** 2 if dof > 0 else np.nan)
     std = dict(zip(PARAM_NAMES[model], np.sqrt(np.abs(np.diag(cov))).tolist()))
     fit = Fit(transform, model, tuple(o_s), tuple(o_d), resid, sigma0, std, cond)

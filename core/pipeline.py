@@ -71,13 +71,19 @@ def register(ortho, pointclouds, folder, params=None, progress=NO_PROGRESS):
     pointclouds = [os.fspath(p) for p in pointclouds]
     if not pointclouds:
         raise InputError("no point cloud given; pass one or more LAS/LAZ files")
-    ortho_grid = raster_grid(ortho)
-    if not ortho_grid.crs_wkt:
+    grid = ortho_grid(ortho)
+    _make_folder(folder)
+    return _register(ortho, grid, pointclouds, folder, params, progress)
+
+
+def ortho_grid(ortho):
+    """The ortho's Grid; CrsError when it has no CRS (nothing could be registered onto it)."""
+    grid = raster_grid(ortho)
+    if not grid.crs_wkt:
         raise CrsError(f"the ortho {ortho} has no CRS; assign it one (QGIS: Layer Properties "
                        "› Source › Assigned CRS, then export; or gdal_edit.py -a_srs "
                        "EPSG:xxxx) and run again")
-    _make_folder(folder)
-    return _register(ortho, ortho_grid, pointclouds, folder, params, progress)
+    return grid
 
 
 def _register(ortho, ortho_grid, pointclouds, folder, params, progress):

@@ -15,10 +15,9 @@ import time
 from dataclasses import asdict, dataclass, field
 
 from ..atomic import check_not_input, write_json
-from ..errors import CrsError, InputError
-from ..pipeline import RegisterParams, _crs_name   # the chain's own CRS naming
+from ..errors import InputError
+from ..pipeline import RegisterParams, _crs_name, ortho_grid   # the chain's own CRS rules
 from ..progress import NO_PROGRESS
-from ..raster_io import raster_grid
 from .adjust import MAX_JUMP, build_corridor
 from .correction import write_corridor_json
 from .engine import run_tasks
@@ -50,10 +49,7 @@ def register_corridor(ortho, pointclouds, folder, params=None, progress=NO_PROGR
     pointclouds = [os.fspath(p) for p in pointclouds]
     if not pointclouds:
         raise InputError("no point cloud given; pass the drive's LAS/LAZ tiles")
-    grid = raster_grid(ortho)
-    if not grid.crs_wkt:
-        raise CrsError(f"the ortho {ortho} has no CRS; assign it one (gdal_edit.py -a_srs "
-                       "EPSG:xxxx, or QGIS: Layer Properties › Source) and run again")
+    grid = ortho_grid(ortho)
     for name in FILES.values():
         check_not_input(os.path.join(folder, name), [os.fspath(ortho), *pointclouds])
     os.makedirs(folder, exist_ok=True)

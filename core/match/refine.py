@@ -61,7 +61,7 @@ def refine_fit(fit, matches, reference_semantic, target_semantic, *, coverage=No
     """(Fit, summary): `fit` (of `matches`) refined on the semantic rasters.
 
     The returned fit's transform comes from the window pairs, in the fit's model (with `auto`,
-    see _windows_model), as do its standard errors and sigma0; its residuals are those of
+    see _fit_windows), as do its standard errors and sigma0; its residuals are those of
     `matches` under it, so the residual layer and the .points file still describe the
     matches. With fewer than MIN_WINDOWS usable windows the matches' fit is returned
     unchanged and the summary says why. coverage: the target's data raster (the intensity
