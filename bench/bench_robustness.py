@@ -34,7 +34,10 @@ from semantic_registration.core.transform import Affine, read_transform_json
 CACHE = "/tmp/semreg-bench-robustness"
 GOAL, MISS = 0.02, 0.10
 BANDS = ((0, 5), (5, 15), (15, 30.01))
-PRIOR = {"MAX_OFFSET": 3.0, "MAX_ROTATION": 30.0}
+# the shift is drawn up to 3 m at the scene's centre; turned by up to 30°, it moves the centre
+# of the point cloud's data (where MAX_OFFSET applies) by up to 3.4 m: a user's prior holds
+# what the data may be off by, with a margin
+PRIOR = {"MAX_OFFSET": 3.5, "MAX_ROTATION": 30.0}
 
 
 def scene(cache, seed):

@@ -16,17 +16,17 @@ from .assess import run_assessment
 from .atomic import check_not_input, write_json
 from .controlpoints import ControlPoint
 from .errors import CrsError, InputError, RefusedError
-from .estimate import estimate_outputs, fit_transform
+from .decide import MIN_MATCHES, decide
+from .estimate import estimate_outputs
 from .filter import POOR_ANCHORS, filter_matches, require_matches
 from .match.overlap import align_overlap
-from .match.refine import refine_fit, rival_refiner
 from .match.stage import match_features
 from .matches import write_matches
 from .progress import NO_PROGRESS
 from .raster_io import raster_grid
 from .rasterize.stage import rasterize_pointcloud
 from .segment.stage import segment_markings
-from .verify import require_accepted, verify
+from .verify import require_accepted
 
 FILES = {"intensity": "intensity.tif", "ortho_semantic": "ortho_semantic.tif",
          "ortho_markings": "ortho_markings.gpkg", "intensity_semantic": "intensity_semantic.tif",
@@ -36,7 +36,6 @@ FILES = {"intensity": "intensity.tif", "ortho_semantic": "ortho_semantic.tif",
          "residuals": "residuals.gpkg", "report": "report.html", "report_json": "report.json",
          "report_csv": "report.csv", "assess_residuals": "control_residuals.gpkg",
          "verification": "verification.json", "manifest": "run_manifest.json"}
-MIN_MATCHES = 6
 
 
 @dataclass
@@ -134,23 +133,15 @@ def _stages(ortho, ortho_grid, pointclouds, folder, params, paths, run, progress
     write_matches(paths["kept"], matches.subset(result.kept), crs_wkt)
     write_matches(paths["rejected"], matches.subset(~result.kept), crs_wkt)
     run.summaries["filter"] = result.counts
-    require_matches(result, MIN_MATCHES)
-
     kept = matches.subset(result.kept)
-    fit = run.stage("estimate", 0.02, lambda p: fit_transform(kept.src, kept.dst, params.model))
-    refinement = {"applied": False, "note": "turned off"}
-    if params.refine:
-        fit, refinement = run.stage("refine", 0.03, lambda p: refine_fit(
-            fit, kept, paths["ortho_semantic"], paths["intensity_semantic"],
-            coverage=paths["intensity"], cell=cell,
-            search=alignment.search if alignment else None, progress=p))
-        run.summaries["refine"] = refinement
-    rival = alignment and rival_refiner(fit, kept, paths["ortho_semantic"],
-                                        paths["intensity_semantic"], coverage=paths["intensity"],
-                                        cell=cell, search=alignment.search)
-    verification = run.stage("verify", 0.01, lambda p: verify(
-        fit.transform, alignment, kept, refinement, rival))
+    semantic = (paths["ortho_semantic"], paths["intensity_semantic"])
+    decision = decide(kept, alignment, semantic, model=params.model, refine=params.refine,
+                      coverage=paths["intensity"], cell=cell,
+                      too_few=_too_few(result), stage=run.stage)
+    fit, refinement, verification = decision.fit, decision.refinement, decision.verification
+    run.summaries["refine"] = refinement
     _require_verdict(verification, params, paths, fit)
+    kept = decision.pairs
     crs = _crs_name(crs_wkt)
     doc = estimate_outputs(fit, kept, crs, crs_wkt, paths["transform"], paths["residuals"],
                            paths["points"], {"inputs": {"ortho": os.fspath(ortho),
@@ -161,7 +152,8 @@ def _stages(ortho, ortho_grid, pointclouds, folder, params, paths, run, progress
     _, assess_summary, _ = run.stage("assess", 0.01, lambda p: run_assessment(
         points, fit.transform, params.model, crs_wkt, paths["assess_residuals"],
         paths["report_json"], paths["report_csv"], paths["report"],
-        {"assessed_on": "control points" if params.control_points else "kept matches",
+        {"assessed_on": "control points" if params.control_points else
+         "kept matches" if verification["source"] == "matches" else "the refinement's windows",
          "verification": verification}))
     run.summaries["assess"] = assess_summary
     if params.write_registered:
@@ -171,6 +163,15 @@ def _stages(ortho, ortho_grid, pointclouds, folder, params, paths, run, progress
     write_json(paths["manifest"], manifest, default=str)
     progress.set(1.0)
     return paths, manifest
+
+
+def _too_few(result):
+    """The refusal the kept matches earn when too few to fit a transform, else None."""
+    try:
+        require_matches(result, MIN_MATCHES)
+    except RefusedError as exc:
+        return exc
+    return None
 
 
 def _align(paths, params, cell, run, progress):

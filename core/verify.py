@@ -37,39 +37,54 @@ MATCHES_PER_MARKING = 2
 MARKING_GAP = 0.6         # m: paint closer than this is one marking (a crossing's stripes)
 MIN_ALIGNED_SHARE = 0.5   # of the refinement's windows with markings on both sides
 MAX_SCALE_ERROR = 0.006   # both rasters are georeferenced: a scale off by more is a false fit
+# windows tests that back a transform from the alignment alone: no other hypothesis of the
+# search holds windows of its own
+DECISIVE = ("resolved", "unrivalled", "collapsed")
+MATCHES, ALIGNMENT = "matches", "alignment"   # what the transform was fitted from
 RIVAL_SHARE = 0.5         # windows only the alternative aligns, of the transform's: resolved
 MIN_RIVAL_WINDOWS = 6     # … when the transform alone aligns at least this many
 
 
-def verify(transform, alignment, kept, refinement=None, rival=None):
+def verify(transform, alignment, kept, refinement=None, rival=None, source=MATCHES):
     """The verification block of the transform JSON for `transform` (target → reference).
 
     alignment: the overlap.Alignment of the run, or None where no markings could be compared
     (then the verdict is at best doubtful); kept: the kept Matches; refinement: the
-    refinement summary, if one ran; rival: refine.rival_refiner's callable, called only when
-    the search's alternative would make the verdict doubtful or failed.
+    refinement summary, if one ran; rival: refine.rival_refiner's callable: the windows
+    that align under the transform, and under the search's other hypotheses when the
+    alternative would make the verdict doubtful or failed. source: MATCHES when the
+    transform was fitted on the kept matches, ALIGNMENT when it was refined from the
+    whole-overlap alignment alone (then the windows must tell it apart from every other
+    hypothesis of the search: nothing else backs it).
     """
     if alignment is None:
         return {"verdict": DOUBTFUL, "reasons": [
             "not verified: the markings of the two sensors could not be compared (no "
             "semantic rasters, or no markings on one side)"],
-            "support": support(kept, None)}
+            "source": source, "support": support(kept, None)}
     search = alignment.search
     agreement = search.score(transform)
     at_best = search.score(alignment.transform)
     best_agreement = at_best["overall"]
     departure = _departure(transform, alignment.transform, search)
     ambiguity = _ambiguity(alignment, at_best)
-    if rival and _ambiguous(ambiguity):
-        ambiguity["windows"] = _windows_test(rival, alignment, transform)
-    backing = support(kept, search)
+    labels = _marking_labels(search)
+    refined = bool(refinement and refinement.get("applied"))
+    test_needed = _ambiguous(ambiguity) or source == ALIGNMENT
+    mine = rival(transform) if rival and (refined or test_needed) else None
+    windows_test = _windows_test(rival, alignment, mine) if mine and test_needed else None
+    if ambiguity and windows_test:
+        ambiguity["windows"] = windows_test
     edge = _at_prior_edge(alignment)
     parts = transform.decompose()
-    block = {"scale": [parts["scale_x"], parts["scale_y"]],
+    block = {"source": source, "scale": [parts["scale_x"], parts["scale_y"]],
              "agreement": agreement, "best_alignment_agreement": best_agreement,
              "departure_m": departure, "tolerance_m": search.tolerance,
              "alternative_m": search.alternative_distance,
-             "ambiguity": ambiguity, "prior_edge": edge, "support": backing,
+             "ambiguity": ambiguity, "windows_test": windows_test, "prior_edge": edge,
+             "support": support(kept, search, labels),
+             "window_support": window_support(mine[0], search, labels) if mine and refined
+             else None,
              "areas": _areas(refinement), "search": alignment.summary()}
     failed, doubts = _judge(block)
     verdict = FAILED if failed else DOUBTFUL if doubts else OK
@@ -124,15 +139,33 @@ def _judge(b):
     if agreement < DOUBT_AGREEMENT:
         doubts.append(f"the markings of the two sensors agree poorly under the transform "
                       f"(normalised correlation {agreement:.2f})")
-    s = b["support"]
-    if s["markings"] < MIN_MARKINGS:
-        doubts.append(f"the kept matches lie on {s['markings']} distinct marking(s): one "
-                      "marking cannot fix a transform over the whole area")
+    doubts += _support_doubts(b)
     a = b["areas"]
     if a and a["with_markings"] >= 4 and a["aligned"] < MIN_ALIGNED_SHARE * a["with_markings"]:
         doubts.append(f"only {a['aligned']} of {a['with_markings']} areas with markings on "
                       "both sides align under the transform")
     return failed, doubts
+
+
+def _support_doubts(b):
+    """A transform refined on the windows stands on the windows that align under it: they
+    must lie on distinct markings, as the matches must where it stands on them. One from the
+    alignment alone must also hold its own against the search's other hypotheses."""
+    w = b["window_support"]
+    if w is not None:
+        what, count = "the windows that align under the transform", w["markings"]
+    else:
+        what, count = "the kept matches", b["support"]["markings"]
+    doubts = []
+    if count < MIN_MARKINGS:
+        doubts.append(f"{what} lie on {count} distinct marking(s): one marking cannot fix a "
+                      "transform over the whole area")
+    test = b["windows_test"]
+    if b["source"] == ALIGNMENT and (test is None or test["verdict"] not in DECISIVE):
+        doubts.append("the transform comes from the alignment of the whole overlap alone "
+                      "(the matches were too few or not accepted), and its windows do not "
+                      "set it apart from the search's other hypotheses")
+    return doubts
 
 
 def _departure(transform, best, search):
@@ -154,13 +187,15 @@ def _largest_distance(one, other, bounds):
 
 def _at_prior_edge(alignment):
     """Which bound of the prior the best alignment passes ("" when none). The coarse search
-    stays inside the prior and the fine level refines around its peaks, a little past it: a
-    best hypothesis outside the prior (by more than one fine step) is one whose scores still
+    stays inside the prior and the fine level refines around its peaks, a little past it; a
+    best that reaches the prior's edge is searched for again past it (align_overlap). A best
+    hypothesis outside the prior (by more than one fine step) is one whose scores still
     climbed at its edge, so the truth may lie beyond."""
     s, best = alignment.search, alignment.best
+    prior = alignment.prior or s.max_offset
     edges = []
-    if s.max_offset and math.hypot(*best.shift) > s.max_offset + s.fine_cell:
-        edges.append(f"a shift of {math.hypot(*best.shift):.2f} m for {s.max_offset:g} m")
+    if math.hypot(*best.shift) > prior + s.fine_cell:
+        edges.append(f"a shift of {math.hypot(*best.shift):.2f} m for {prior:g} m")
     if abs(best.angle) > s.max_rotation + s.fine_step:
         edges.append(f"a rotation of {best.angle:.2f}° for ±{s.max_rotation:g}°")
     return " and ".join(edges)
@@ -197,7 +232,7 @@ def _ambiguous(amb):
     return amb is not None and (amb["ratio"] >= DOUBT_AMBIGUITY or amb["contrary"] >= CONTRARY)
 
 
-def _windows_test(rival, alignment, transform):
+def _windows_test(rival, alignment, mine):
     """The transform and the search's distinct hypotheses (its alternative among them), each
     refined the same way on the windows (rival), weighed by the windows that align under one
     and not under the other.
@@ -205,29 +240,38 @@ def _windows_test(rival, alignment, transform):
     A crossing's windows align under a hypothesis a stripe off as well, and a lane line's
     under any shift along it: the windows that align under both say nothing. Those that
     align under one only (the dashes, arrows and ends around the pattern) tell them apart.
-    `contrary` when a hypothesis holds more of its own than the transform; `resolved` when
-    the alternative stays apart once refined and every hypothesis that stays apart holds at
-    most RIVAL_SHARE as many as the transform (which holds at least MIN_RIVAL_WINDOWS); else
-    `undecided` (the search's ambiguity stands: a hypothesis whose refinement walks onto the
-    transform proves nothing, the repeats may lie elsewhere)."""
+    The verdicts: `contrary` when a hypothesis holds more of its own than the transform;
+    otherwise, when every hypothesis that stays apart once refined holds at most RIVAL_SHARE
+    as many as the transform (which holds at least MIN_RIVAL_WINDOWS), `resolved` if the
+    alternative is among them (or there is none, and some other stays apart), `collapsed`
+    if it walked onto the transform; else `undecided`; `unrivalled` when the search has no
+    distinct hypothesis. Only `resolved` lifts the search's ambiguity: a hypothesis that
+    walks back proves nothing about repeats the search did not list. mine: rival(transform).
+    """
     search, best = alignment.search, alignment.best
     rivals = [h for h in alignment.candidates if search.distinct(h, best)]
-    rivals += [alignment.alternative] if alignment.alternative not in rivals else []
-    mine, refined = rival(transform)
+    if alignment.alternative is not None and alignment.alternative not in rivals:
+        rivals.append(alignment.alternative)
+    if not rivals:
+        return {"verdict": "unrivalled", "hypotheses": []}
+    mine, refined = mine
     tested = []
     for h in rivals:
         theirs, other = rival(h.affine(search.centre))
         apart = _largest_distance(other, refined, search.data_bounds)
-        tested.append({"alternative": h is alignment.alternative, "apart_m": apart})
+        tested.append({"alternative": h == alignment.alternative, "apart_m": apart})
         if apart >= search.tolerance:
             tested[-1].update(transform_only=_only(mine, theirs), windows_only=_only(theirs, mine))
     apart = [t for t in tested if "windows_only" in t]
+    held = all(t["transform_only"] >= MIN_RIVAL_WINDOWS and
+               t["windows_only"] <= RIVAL_SHARE * t["transform_only"] for t in apart)
     if any(t["windows_only"] > t["transform_only"] for t in apart):
         verdict = "contrary"
-    elif any(t["alternative"] for t in apart) and all(
-            t["transform_only"] >= MIN_RIVAL_WINDOWS and
-            t["windows_only"] <= RIVAL_SHARE * t["transform_only"] for t in apart):
+    elif held and apart and (alignment.alternative is None or
+                             any(t["alternative"] for t in apart)):
         verdict = "resolved"
+    elif held:
+        verdict = "collapsed"
     else:
         verdict = "undecided"
     return {"verdict": verdict, "hypotheses": tested}
@@ -240,15 +284,16 @@ def _only(pairs, others):
     return sum(tuple(np.round(p, 3)) not in seen for p in pairs.dst)
 
 
-def support(kept, search):
-    """Distinct markings and classes that hold kept matches (their reference ends)."""
+def support(kept, search, labels=None):
+    """Distinct markings and classes that hold kept matches (their reference ends).
+    labels: _marking_labels(search), when already at hand."""
     classes = sorted({int(c) for c in kept.dst_class if c > 0})
     out = {"matches": len(kept), "classes": [BY_ID[c].name for c in classes if c in BY_ID]}
     if search is None:
         out["markings"] = len(classes)
         return out
     ref, _ = search.level("fine")
-    labels = _markings(ref.groups[ALL], ref.grid.dx)
+    labels = _marking_labels(search) if labels is None else labels
     col, row = ref.grid.to_pixel(kept.dst[:, 0], kept.dst[:, 1])
     col, row = np.floor(col).astype(int), np.floor(row).astype(int)
     h, w = labels.shape
@@ -259,6 +304,27 @@ def support(kept, search):
     out.update(markings=int(len(held)),
                largest_share=float(held.max() / len(kept)) if len(held) else 0.0)
     return out
+
+
+def window_support(pairs, search, labels):
+    """How many windows align (WindowPairs) and on how many distinct markings: each window
+    counts for the marking that holds most of its reference paint."""
+    ref, _ = search.level("fine")
+    half = pairs.summary["window_m"] / 2 / ref.grid.dx
+    cols, rows = ref.grid.to_pixel(pairs.dst[:, 0], pairs.dst[:, 1])
+    held = set()
+    for c, r in zip(cols, rows):
+        box = labels[max(0, int(r - half)):max(0, int(r + half) + 1),
+                     max(0, int(c - half)):max(0, int(c + half) + 1)]
+        ids, counts = np.unique(box[box > 0], return_counts=True)
+        if len(ids):
+            held.add(int(ids[np.argmax(counts)]))
+    return {"windows": len(pairs.dst), "markings": len(held)}
+
+
+def _marking_labels(search):
+    ref, _ = search.level("fine")
+    return _markings(ref.groups[ALL], ref.grid.dx)
 
 
 def _markings(paint, cell):

@@ -136,116 +136,116 @@
     </message>
     <message>
       <location filename="../processing/alg_estimate_transform.py" line="22" />
-      <source>Stage 5. Fits the transform that maps point-cloud coordinates onto the ortho (X = a·x + b·y + e, Y = c·x + d·y + f) by least squares on the matches, around a local origin so large map coordinates lose no precision. Writes the transform JSON (with residual statistics, standard errors, the decomposition into scales, rotation and shear, and warnings), the residual vectors and a QGIS Georeferencer .points file of the matches used. With the two semantic rasters, the transform is verified against all the markings of the overlap; a failed verification (or a doubtful one, unless accepted; without the rasters it cannot be verified and is doubtful) writes no transform and says why.</source>
+      <source>Stage 5. Fits the transform that maps point-cloud coordinates onto the ortho (X = a·x + b·y + e, Y = c·x + d·y + f) by least squares on the matches, around a local origin so large map coordinates lose no precision. Writes the transform JSON (with residual statistics, standard errors, the decomposition into scales, rotation and shear, and warnings), the residual vectors and a QGIS Georeferencer .points file of the matches used. With the two semantic rasters, the transform is verified against all the markings of the overlap; a failed verification (or a doubtful one, unless accepted; without the rasters it cannot be verified and is doubtful) writes no transform and says why. With the rasters, when the matches are fewer than 6 or their transform is not accepted, the alignment of the whole overlap is refined on the windows and verified in its place (it must then set itself apart from the search's other hypotheses); the better verdict stands, and the residuals and .points file then list the windows.</source>
       <translation type="unfinished" />
     </message>
     <message>
-      <location filename="../processing/alg_estimate_transform.py" line="34" />
+      <location filename="../processing/alg_estimate_transform.py" line="38" />
       <source>Matches, normally the kept ones from semreg:filtermatches.</source>
       <translation type="unfinished" />
     </message>
     <message>
-      <location filename="../processing/alg_estimate_transform.py" line="34" />
+      <location filename="../processing/alg_estimate_transform.py" line="38" />
       <source>Matches</source>
       <translation type="unfinished" />
     </message>
     <message>
-      <location filename="../processing/alg_estimate_transform.py" line="37" />
+      <location filename="../processing/alg_estimate_transform.py" line="41" />
       <source>Skip features whose status is 'rejected' (for a layer that holds both).</source>
       <translation type="unfinished" />
     </message>
     <message>
-      <location filename="../processing/alg_estimate_transform.py" line="37" />
+      <location filename="../processing/alg_estimate_transform.py" line="41" />
       <source>Use only kept matches</source>
       <translation type="unfinished" />
     </message>
     <message>
-      <location filename="../processing/alg_estimate_transform.py" line="39" />
+      <location filename="../processing/alg_estimate_transform.py" line="43" />
       <source>auto (default): the affine only where the matches cover an area (spread ratio 0.4 or more) and predict each half of themselves from the other half at least 5 % better with it, else the similarity. Matches along a single road lie in a thin strip: an affine fitted on them tilts its cross-road terms with the markings' small segmentation biases and errs more the farther from the road it is used. Or affine (6 parameters, the paper's), similarity (4: shift, rotation, one scale) or translation (2).</source>
       <translation type="unfinished" />
     </message>
     <message>
-      <location filename="../processing/alg_estimate_transform.py" line="39" />
+      <location filename="../processing/alg_estimate_transform.py" line="43" />
       <source>Transform model</source>
       <translation type="unfinished" />
     </message>
     <message>
-      <location filename="../processing/alg_estimate_transform.py" line="58" />
+      <location filename="../processing/alg_estimate_transform.py" line="62" />
       <source>The point cloud's intensity raster: with it, the refinement compares only the cells the point cloud covers (a marking the drive half saw would pull a window).</source>
       <translation type="unfinished" />
     </message>
     <message>
-      <location filename="../processing/alg_estimate_transform.py" line="58" />
+      <location filename="../processing/alg_estimate_transform.py" line="62" />
       <source>Target raster (intensity)</source>
       <translation type="unfinished" />
     </message>
     <message>
-      <location filename="../processing/alg_estimate_transform.py" line="62" />
+      <location filename="../processing/alg_estimate_transform.py" line="66" />
       <source>The prior of the verification's search over the whole overlap: the point cloud's largest shift at the centre of its data.</source>
       <translation type="unfinished" />
     </message>
     <message>
-      <location filename="../processing/alg_estimate_transform.py" line="62" />
+      <location filename="../processing/alg_estimate_transform.py" line="66" />
       <source>Largest expected offset (m)</source>
       <translation type="unfinished" />
     </message>
     <message>
-      <location filename="../processing/alg_estimate_transform.py" line="67" />
+      <location filename="../processing/alg_estimate_transform.py" line="71" />
       <source>... and its largest rotation about that centre.</source>
       <translation type="unfinished" />
     </message>
     <message>
-      <location filename="../processing/alg_estimate_transform.py" line="67" />
+      <location filename="../processing/alg_estimate_transform.py" line="71" />
       <source>Largest rotation (°)</source>
       <translation type="unfinished" />
     </message>
     <message>
-      <location filename="../processing/alg_estimate_transform.py" line="71" />
+      <location filename="../processing/alg_estimate_transform.py" line="75" />
       <source>Write a transform the verification doubts (or could not verify, without the semantic rasters), after checking it yourself. A failed one is never written.</source>
       <translation type="unfinished" />
     </message>
     <message>
-      <location filename="../processing/alg_estimate_transform.py" line="71" />
+      <location filename="../processing/alg_estimate_transform.py" line="75" />
       <source>Accept a doubtful transform</source>
       <translation type="unfinished" />
     </message>
     <message>
-      <location filename="../processing/alg_estimate_transform.py" line="75" />
+      <location filename="../processing/alg_estimate_transform.py" line="79" />
       <source>The transform file read by semreg:assessaccuracy and semreg:applytransform.</source>
       <translation type="unfinished" />
     </message>
     <message>
-      <location filename="../processing/alg_estimate_transform.py" line="75" />
+      <location filename="../processing/alg_estimate_transform.py" line="79" />
       <source>Transform JSON</source>
       <translation type="unfinished" />
     </message>
     <message>
-      <location filename="../processing/alg_estimate_transform.py" line="78" />
+      <location filename="../processing/alg_estimate_transform.py" line="82" />
       <source>Residual vectors</source>
       <translation type="unfinished" />
     </message>
     <message>
-      <location filename="../processing/alg_estimate_transform.py" line="82" />
+      <location filename="../processing/alg_estimate_transform.py" line="86" />
       <source>Lines from each match's reference point to where the transform puts its point-cloud point (fields dx, dy, residual).</source>
       <translation type="unfinished" />
     </message>
     <message>
-      <location filename="../processing/alg_estimate_transform.py" line="84" />
+      <location filename="../processing/alg_estimate_transform.py" line="88" />
       <source>The matches used, as a QGIS Georeferencer .points file.</source>
       <translation type="unfinished" />
     </message>
     <message>
-      <location filename="../processing/alg_estimate_transform.py" line="84" />
+      <location filename="../processing/alg_estimate_transform.py" line="88" />
       <source>Georeferencer .points file</source>
       <translation type="unfinished" />
     </message>
     <message>
-      <location filename="../processing/alg_estimate_transform.py" line="90" />
+      <location filename="../processing/alg_estimate_transform.py" line="94" />
       <source>Warnings</source>
       <translation type="unfinished" />
     </message>
     <message>
-      <location filename="../processing/alg_estimate_transform.py" line="91" />
+      <location filename="../processing/alg_estimate_transform.py" line="95" />
       <source>Verification verdict</source>
       <translation type="unfinished" />
     </message>

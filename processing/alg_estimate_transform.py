@@ -6,10 +6,10 @@ from qgis.core import (QgsProcessing, QgsProcessingOutputNumber, QgsProcessingOu
                        QgsProcessingParameterRasterLayer, QgsProcessingParameterVectorDestination)
 
 from ..core.errors import RefusedError
-from ..core.estimate import CHOICES, estimate_outputs, fit_transform
+from ..core.decide import MIN_MATCHES, decide, stepper
+from ..core.estimate import CHOICES, estimate_outputs
 from ..core.match.overlap import align_overlap
-from ..core.match.refine import refine_fit, rival_refiner
-from ..core.verify import require_accepted, verify
+from ..core.verify import require_accepted
 from .base import SemregAlgorithm, progress_for
 from .qgis_io import crs_strings, matches_from_source, optional_raster_file
 from .styles import load_styled, style_residuals
@@ -27,7 +27,11 @@ class EstimateTransformAlgorithm(SemregAlgorithm):
             ".points file of the matches used. With the two semantic rasters, the transform "
             "is verified against all the markings of the overlap; a failed verification (or "
             "a doubtful one, unless accepted; without the rasters it cannot be verified and "
-            "is doubtful) writes no transform and says why.")
+            "is doubtful) writes no transform and says why. With the rasters, when the matches "
+            "are fewer than 6 or their transform is not accepted, the alignment of the whole "
+            "overlap is refined on the windows and verified in its place (it must then set "
+            "itself apart from the search's other hypotheses); the better verdict stands, and "
+            "the residuals and .points file then list the windows.")
 
     def initAlgorithm(self, config=None):  # noqa: N802 (QGIS API name)
         p = self.addHelpedParameter
@@ -95,26 +99,25 @@ class EstimateTransformAlgorithm(SemregAlgorithm):
         matches = matches_from_source(
             source, only_kept=self.parameterAsBool(parameters, "ONLY_KEPT", context))
         model = CHOICES[self.parameterAsEnum(parameters, "MODEL", context)]
-        fit = fit_transform(matches.src, matches.dst, model)
         semantic = [optional_raster_file(self, parameters, n, context)
                     for n in ("REFERENCE_SEMANTIC", "TARGET_SEMANTIC")]
-        refinement = {"applied": False, "note": "no semantic rasters given"}
-        alignment = None
+        alignment = coverage = None
+        progress = progress_for(feedback)
         if all(semantic):
             coverage = optional_raster_file(self, parameters, "TARGET", context)
-            progress = progress_for(feedback)
             alignment = self._alignment(parameters, context, semantic, coverage,
                                         progress.sub(0.0, 0.5), feedback)
-            fit, refinement = refine_fit(fit, matches, *semantic, coverage=coverage,
-                                         search=alignment.search if alignment else None,
-                                         progress=progress.sub(0.5, 1.0))
-            feedback.pushInfo(refinement.get("note") or
-                              f"refined on {refinement['aligned']} windows: the transform "
-                              f"moved by up to {refinement['change']:.4f} m")
-        rival = alignment and rival_refiner(fit, matches, *semantic, coverage=coverage,
-                                            search=alignment.search)
-        verification = verify(fit.transform, alignment, matches,
-                              refinement if all(semantic) else None, rival)
+        decision = decide(matches, alignment, semantic if all(semantic) else None, model=model,
+                          coverage=coverage, too_few=_too_few(matches) if all(semantic) else None,
+                          stage=stepper(progress.sub(0.5, 1.0)))
+        fit, refinement, verification = decision.fit, decision.refinement, decision.verification
+        matches = decision.pairs
+        feedback.pushInfo(refinement.get("note") or
+                          f"refined on {refinement['aligned']} windows: the transform moved "
+                          f"by up to {refinement['change']:.4f} m")
+        if verification.get("source") == "alignment":
+            feedback.pushInfo("the matches were too few or not accepted: the transform comes "
+                              "from the alignment of the whole overlap, refined on the windows")
         for reason in verification["reasons"]:
             feedback.reportError(reason, fatalError=False)
         require_accepted(verification,
@@ -150,3 +153,14 @@ class EstimateTransformAlgorithm(SemregAlgorithm):
         except RefusedError as exc:
             feedback.reportError(str(exc), fatalError=False)
             return None
+
+
+def _too_few(matches):
+    """The refusal a layer of too few matches earns when the semantic rasters are given
+    (None when there are enough): the alignment of the whole overlap is then tried."""
+    if len(matches) >= MIN_MATCHES:
+        return None
+    return RefusedError(f"the matches layer holds {len(matches)} matches; at least "
+                        f"{MIN_MATCHES} are needed to fit a transform worth refining, and the "
+                        "alignment of the whole overlap did not stand in. Add control points "
+                        "by hand (the control-point editor)")

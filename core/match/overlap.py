@@ -37,6 +37,7 @@ FINE_CELLS = 1024        # ... and at the fine level
 MIN_GROUP_AREA = 0.5     # m² of paint a group needs on both sides to vote
 MIN_PAINT_AREA = 2.0     # m² of paint either side needs for any alignment
 PEAKS_PER_ANGLE = 3
+EDGE_MARGIN = 0.25       # the prior widened by this share when the best reaches its edge
 CANDIDATES = 5           # coarse peaks refined at the fine level
 FINE_ANGLES = 2          # fine angles each side of a coarse one, a quarter step apart
 SAME_CELLS, SAME_M = 4.0, 0.25   # hypotheses closer than this (and 4 fine cells) are one
@@ -71,6 +72,7 @@ class Alignment:
     best: Hypothesis
     alternative: Hypothesis
     candidates: list
+    prior: float = None      # the user's largest offset (the search may have looked past it)
 
     @property
     def transform(self):
@@ -97,11 +99,21 @@ def align_overlap(reference_semantic, target_semantic, coverage=None, *, max_off
     coverage: the target's data raster (the intensity raster): its nodata cells are not
     compared. Raises RefusedError when either side has too little paint to align on.
     """
-    search = OverlapSearch(reference_semantic, target_semantic, coverage,
-                           max_offset=max_offset, max_rotation=max_rotation, cell=cell)
-    search.require_paint()
-    best, alternative, candidates = search.run(progress)
-    return Alignment(search, best, alternative, candidates)
+    def searched(offset, progress):
+        search = OverlapSearch(reference_semantic, target_semantic, coverage,
+                               max_offset=offset, max_rotation=max_rotation, cell=cell)
+        search.require_paint()
+        return Alignment(search, *search.run(progress), prior=max_offset)
+
+    alignment = searched(max_offset, progress)
+    if alignment.search.reaches_edge(alignment.best):
+        # the prior may cut off the truth just past its edge, at another angle: look there
+        # too, so that the verification can say the point cloud is off by more than the prior
+        wider = searched(max_offset * (1 + EDGE_MARGIN), NO_PROGRESS)
+        if wider.best.score > alignment.best.score and \
+                wider.search.distinct(wider.best, alignment.best):
+            return wider
+    return alignment
 
 
 class OverlapSearch:
@@ -300,6 +312,10 @@ class OverlapSearch:
                     math.hypot(*shift) <= self.max_offset:
                 return Hypothesis(best.angle, shift, value)
         return None
+
+    def reaches_edge(self, h):
+        """Whether hypothesis h lies within a coarse cell of the prior's largest offset."""
+        return math.hypot(*h.shift) > self.max_offset - self.coarse_cell
 
     def distinct(self, a, b, cells=None):
         """Whether two hypotheses put the target's data farther apart than `cells` (map

@@ -35,7 +35,8 @@ import cv2
 import numpy as np
 
 from ..errors import EstimationError, OverlapError
-from ..estimate import fit_transform, fit_weighted
+from ..estimate import AUTO, fit_transform, fit_weighted
+from ..matches import Matches
 from ..progress import NO_PROGRESS
 from .render import Side
 from .sources import RasterSource, check_same_crs
@@ -115,7 +116,7 @@ def _refit_on_windows(fit, matches, sides, windows, progress, max_shift=MAX_SHIF
     t = current.transform
     residuals = np.column_stack(t.apply(matches.src[:, 0], matches.src[:, 1])) - matches.dst
     summary.update(applied=True, rounds=rounds, model=current.model,
-                   change=_largest_change(fit.transform, t, matches.src))
+                   change=_largest_change(fit.transform, t, matches.src if len(matches) else src))
     selection = fit.selection and {**fit.selection, "refined": chosen}
     return replace(current, residuals=residuals, warnings=fit.warnings,
                    selection=selection), summary, pairs
@@ -126,8 +127,17 @@ def rival_refiner(fit, matches, reference_semantic, target_semantic, *, coverage
     """A callable(Affine) → (WindowPairs, refined Affine) refining a hypothesis as a rescued
     fit is refined (polished on the whole overlap, then window by window with the longer
     reach), so the verification can weigh hypotheses by the windows that align under each.
-    The pairs are those of the last round; none when the windows did not refine it."""
+    The pairs are those of the last round; none when the windows did not refine it. Each
+    hypothesis is refined once however often it is asked for."""
+    done = {}
+
     def refine_rival(transform):
+        key = (transform.a, transform.b, transform.c, transform.d, transform.e, transform.f)
+        if key not in done:     # the verification asks for the transform's own more than once
+            done[key] = _refine_rival(transform)
+        return done[key]
+
+    def _refine_rival(transform):
         polished = _polished(replace(fit, transform=transform), matches, search)
         refined, summary, pairs = _refit_on_windows(
             polished, matches, (reference_semantic, target_semantic),
@@ -138,6 +148,14 @@ def rival_refiner(fit, matches, reference_semantic, target_semantic, *, coverage
                             information=pairs.information[:0])
         return pairs, refined.transform
     return refine_rival
+
+
+def window_matches(pairs):
+    """WindowPairs as Matches (method "paint window", classes unknown), for the products
+    that list the pairs a transform was fitted on."""
+    n = len(pairs.src)
+    return Matches(pairs.src, pairs.dst, np.ones(n), np.zeros(n, int), np.zeros(n, int),
+                   ["paint window"] * n)
 
 
 def _fit_windows(src, dst, info, fit):
@@ -167,14 +185,31 @@ def _polished(fit, matches, search):
     polished = search.polish(fit.transform)
     if polished is None:
         return fit
-    x0, y0, x1, y1 = search.data_bounds
-    gx, gy = (g.ravel() for g in np.meshgrid(np.linspace(x0, x1, 5), np.linspace(y0, y1, 5)))
-    grid = np.column_stack([gx, gy])
-    t = fit_transform(grid, np.column_stack(polished.apply(gx, gy)), fit.model).transform
+    t = _grid_fit(polished, search, fit.model).transform
     if search.score(t)["overall"] < search.score(fit.transform)["overall"]:
         return fit
     residuals = np.column_stack(t.apply(*matches.src.T)) - matches.dst
     return replace(fit, transform=t, residuals=residuals)
+
+
+def alignment_fit(alignment, matches, model):
+    """The whole-overlap alignment's transform as a Fit in `model` (with `auto`, marked so
+    that the refinement chooses as it does for the matches' fit), its residuals those of
+    `matches`: the start of a refinement that does not depend on the matches."""
+    auto = model == AUTO
+    fit = _grid_fit(alignment.transform, alignment.search, "similarity" if auto else model)
+    residuals = np.column_stack(fit.transform.apply(*matches.src.T)) - matches.dst
+    selection = auto and {"chosen": "similarity", "rule": "the alignment is a similarity; "
+                          "the refinement's windows choose"}
+    return replace(fit, residuals=residuals, selection=selection or None)
+
+
+def _grid_fit(transform, search, model):
+    """`transform` in `model`: fitted to where it puts a grid over the target's data."""
+    x0, y0, x1, y1 = search.data_bounds
+    gx, gy = (g.ravel() for g in np.meshgrid(np.linspace(x0, x1, 5), np.linspace(y0, y1, 5)))
+    return fit_transform(np.column_stack([gx, gy]), np.column_stack(transform.apply(gx, gy)),
+                         model)
 
 
 @dataclass

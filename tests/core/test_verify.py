@@ -15,8 +15,9 @@ from semantic_registration.core.synthetic.scene import SceneParams
 from semantic_registration.core.transform import Affine
 from semantic_registration.core.estimate import fit_transform
 from semantic_registration.core.match.refine import refine_fit, rival_refiner
-from semantic_registration.core.verify import (FAILED, OK, RIVAL_SHARE, _only, require_accepted,
-                                               verify)
+from semantic_registration.core.decide import decide
+from semantic_registration.core.verify import (DECISIVE, FAILED, OK, RIVAL_SHARE, _only,
+                                               require_accepted, verify)
 from semantic_registration.core.vector_io import write_layer
 from semantic_registration.tests.core.match_scenes import burn_markings, make_pair
 
@@ -152,3 +153,64 @@ def test_too_little_paint_is_refused_naming_the_side(pair, tmp_path):
     burn_markings(empty, pair["intensity"], blank)
     with pytest.raises(RefusedError, match=r"target semantic raster .*blank.tif marks 0.0 m²"):
         align_overlap(pair["ortho_semantic"], blank, pair["intensity"])
+
+
+def _no_matches():
+    none = np.zeros((0, 2))
+    return Matches(none, none, np.zeros(0), np.zeros(0, int), np.zeros(0, int), [])
+
+
+def test_without_matches_the_alignment_registers_and_is_verified(pair, alignment):
+    """No match survived (the two sensors' markings differ in detail): the whole-overlap
+    alignment, refined on the windows and set apart from the search's other hypotheses by
+    them, stands, and the products list the windows it stands on."""
+    truth = pair["truth_affine"]
+    decision = decide(_no_matches(), alignment, (pair["ortho_semantic"],
+                                                 pair["intensity_semantic"]),
+                      model="auto", coverage=pair["intensity"],
+                      too_few=RefusedError("only 0 of 0 matches survived filtering"))
+    v = decision.verification
+    assert v["source"] == "alignment" and v["verdict"] == OK, v["reasons"]
+    assert v["windows_test"]["verdict"] in DECISIVE
+    assert v["window_support"]["markings"] >= 2
+    # within two cells over all the data (the burnt pair's target edges sit half a cell off
+    # under rotation, 2 cm here; bench_robustness measures accuracy on rendered scenes)
+    assert _worst(decision.fit.transform, truth, pair) < 0.08
+    assert len(decision.pairs) == v["window_support"]["windows"] >= 6
+    assert decision.fit.residuals.shape == (len(decision.pairs), 2)
+
+
+def test_without_matches_and_without_markings_that_hold_the_refusal_stands(pair, alignment,
+                                                                          tmp_path):
+    """The alignment is tried only where the windows refine it; else the matches' refusal
+    is what the user reads, with the windows' reason added."""
+    empty = str(tmp_path / "none.gpkg")
+    write_layer(empty, "markings", "Polygon", [("class_id", int)], [], "")
+    blank = str(tmp_path / "blank.tif")
+    burn_markings(empty, pair["intensity"], blank)
+    with pytest.raises(RefusedError, match="only 0 of 0 matches.*Nor does the alignment"):
+        decide(_no_matches(), alignment, (pair["ortho_semantic"], blank), model="auto",
+               coverage=pair["intensity"], too_few=RefusedError("only 0 of 0 matches"))
+
+
+@pytest.mark.parametrize("past", [True, False], ids=["truth past the prior", "inside it"])
+def test_a_best_at_the_prior_edge_is_searched_past(pair, alignment, past):
+    """A prior a little too small cuts the truth off: the search looks past its edge, and the
+    verification says the point cloud is off by more than MAX_OFFSET; a truth just inside
+    the prior raises no doubt."""
+    truth = pair["truth_affine"]
+    centre = np.array(alignment.search.centre)
+    offset = float(np.hypot(*(np.ravel(truth.apply(*centre)) - centre)))
+    prior = offset - 0.1 if past else offset + 0.05
+    found = align_overlap(pair["ortho_semantic"], pair["intensity_semantic"],
+                          pair["intensity"], max_offset=prior, max_rotation=30.0)
+    assert found.prior == prior
+    assert _worst(found.transform, truth, pair) < 0.1
+    v = verify(truth, found, _matches(truth, pair))
+    if past:
+        said = v["prior_edge"]
+        assert said.startswith("a shift of") and said.endswith(f"for {prior:g} m")
+        assert float(said.split()[3]) == pytest.approx(offset, abs=0.05)
+        assert v["verdict"] != OK and any("MAX_OFFSET" in r for r in v["reasons"])
+    else:
+        assert v["prior_edge"] == "" and v["verdict"] == OK, v["reasons"]
