@@ -9,6 +9,7 @@ import io
 import numpy as np
 
 from .atomic import write_json, write_text
+from .verify import SOURCES
 
 CSV_FIELDS = ["gcp_id", "role", "origin", "src_x", "src_y", "dst_x", "dst_y", "dx", "dy", "d2",
               "loo_dx", "loo_dy"]
@@ -107,8 +108,10 @@ def _verdict(verification):
     agreement = verification.get("agreement") or {}
     table = _table(["marking group", "agreement"], [[g, v] for g, v in agreement.items()]) \
         if agreement else ""
+    source = SOURCES.get(verification.get("source"))
+    source = f"<p>Transform from {html.escape(source)}.</p>" if source else ""
     return (f'<h2>Verification: <span style="color:{VERDICT_COLOURS.get(verdict, "black")}">'
-            f'{html.escape(verdict)}</span></h2><ul>{reasons}</ul>{table}')
+            f'{html.escape(verdict)}</span></h2>{source}<ul>{reasons}</ul>{table}')
 
 
 def _html(rows, summary, title, extra):

@@ -9,7 +9,9 @@ So a transform is checked against
 - the search: how far the transform departs from that best alignment, and whether another,
   distinct hypothesis explains the markings almost as well (ambiguity);
 - the matches' support: on how many distinct markings and classes the kept matches lie;
-- the refinement: how many of the windows with markings on both sides align under it, and,
+- the refinement: how many of the windows with markings on both sides align under it and
+  how many show the same paint displaced (windows where the two segmentations differ say
+  nothing either way), and,
   when another hypothesis is close to explaining the markings as well, how many align under
   that one refined the same way: a period-off lock on a crossing aligns the crossing's
   windows, not those of the dashes and arrows around it.
@@ -35,12 +37,14 @@ DOUBT_AGREEMENT = 0.3     # the markings agree this poorly under it
 MIN_MARKINGS = 2          # distinct markings that must hold kept matches
 MATCHES_PER_MARKING = 2
 MARKING_GAP = 0.6         # m: paint closer than this is one marking (a crossing's stripes)
-MIN_ALIGNED_SHARE = 0.5   # of the refinement's windows with markings on both sides
 MAX_SCALE_ERROR = 0.006   # both rasters are georeferenced: a scale off by more is a false fit
 # windows tests that back a transform from the alignment alone: no other hypothesis of the
 # search holds windows of its own
 DECISIVE = ("resolved", "unrivalled", "collapsed")
 MATCHES, ALIGNMENT = "matches", "alignment"   # what the transform was fitted from
+SOURCES = {MATCHES: "the kept matches, refined on the windows",
+           ALIGNMENT: "the alignment of the whole overlap, refined on the windows (the "
+                      "matches were too few or not accepted)"}
 RIVAL_SHARE = 0.5         # windows only the alternative aligns, of the transform's: resolved
 MIN_RIVAL_WINDOWS = 6     # … when the transform alone aligns at least this many
 
@@ -50,7 +54,7 @@ def verify(transform, alignment, kept, refinement=None, rival=None, source=MATCH
 
     alignment: the overlap.Alignment of the run, or None where no markings could be compared
     (then the verdict is at best doubtful); kept: the kept Matches; refinement: the
-    refinement summary, if one ran; rival: refine.rival_refiner's callable: the windows
+    refinement summary, if one ran; rival: the refine.Rival of the run: the windows
     that align under the transform, and under the search's other hypotheses when the
     alternative would make the verdict doubtful or failed. source: MATCHES when the
     transform was fitted on the kept matches, ALIGNMENT when it was refined from the
@@ -85,7 +89,8 @@ def verify(transform, alignment, kept, refinement=None, rival=None, source=MATCH
              "support": support(kept, search, labels),
              "window_support": window_support(mine[0], search, labels) if mine and refined
              else None,
-             "areas": _areas(refinement), "search": alignment.summary()}
+             "areas": rival.agreement(transform) if rival else None,
+             "search": alignment.summary()}
     failed, doubts = _judge(block)
     verdict = FAILED if failed else DOUBTFUL if doubts else OK
     return {"verdict": verdict, "reasons": failed + doubts, **block}
@@ -141,9 +146,10 @@ def _judge(b):
                       f"(normalised correlation {agreement:.2f})")
     doubts += _support_doubts(b)
     a = b["areas"]
-    if a and a["with_markings"] >= 4 and a["aligned"] < MIN_ALIGNED_SHARE * a["with_markings"]:
-        doubts.append(f"only {a['aligned']} of {a['with_markings']} areas with markings on "
-                      "both sides align under the transform")
+    if a and a["with_markings"] >= 4 and a["displaced"] >= a["aligned"]:
+        doubts.append(f"of the {a['with_markings']} areas with markings on both sides, "
+                      f"{a['displaced']} show the same paint displaced under the transform "
+                      f"and only {a['aligned']} aligned")
     return failed, doubts
 
 
@@ -336,13 +342,6 @@ def _markings(paint, cell):
     # a keypoint sits on a marking's edge or corner, up to a few cells outside the paint
     mask = cv2.dilate(mask, np.ones((5, 5), np.uint8))
     return cv2.connectedComponents(mask, connectivity=8)[1]
-
-
-def _areas(refinement):
-    if not refinement or "with_markings" not in refinement:
-        return None
-    return {"windows": refinement["windows"], "with_markings": refinement["with_markings"],
-            "aligned": refinement["aligned"]}
 
 
 def require_accepted(verification, accept_doubtful, details=""):

@@ -11,6 +11,7 @@ from collections import Counter
 from qgis.core import QgsFeatureRequest, QgsRasterLayer, QgsVectorLayer
 
 from ..core.transform import read_transform_json
+from ..core.verify import ALIGNMENT, SOURCES
 from .stages import files
 
 
@@ -98,7 +99,9 @@ def summary_rows(s):
                                               sorted(s["rejected_by_reason"].items()))))
     if "transform" in s:
         t = s["transform"]
-        rows.append(("Match RMSE", f"{_cm(t['rmse_2d'])} ({t['n']} matches)"))
+        alone = (t["verification"] or {}).get("source") == ALIGNMENT
+        rows.append(("Window RMSE" if alone else "Match RMSE",
+                     f"{_cm(t['rmse_2d'])} ({t['n']} {'windows' if alone else 'matches'})"))
         rows.append(("Correction", f"shift {t['shift'][0]:+.3f}, {t['shift'][1]:+.3f} m · "
                                    f"rotation {t['rotation_deg']:+.3f}° · "
                                    f"scale {t['scale_ppm']:+.0f} ppm"))
@@ -126,6 +129,8 @@ def _verification(v):
         return []
     verdict = str(v["verdict"])
     rows = [("Verification", verdict, VERDICT_COLOURS.get(verdict, "#7f7f7f"))]
+    if v.get("source") in SOURCES:
+        rows.append(("Transform from", SOURCES[v["source"]]))
     rows += [("", str(r), VERDICT_COLOURS.get(verdict, "#7f7f7f"))
              for r in v.get("reasons") or []]
     return rows

@@ -54,6 +54,7 @@ DISTORTION = 1e-3     # shear and scale difference a georeferenced pair plausibl
 # a fit polished on the whole overlap (rescued from poor matches) may still be a few cells off
 # at the far end of the data: its windows may shift farther, and fewer of them suffice
 RESCUE_SHIFT, RESCUE_WINDOWS = 6.0, 4
+REACH = 25.0          # cells: how far a window's paint is looked for to call it displaced
 ECC_CRITERIA = (cv2.TERM_CRITERIA_EPS | cv2.TERM_CRITERIA_COUNT, 50, 1e-4)
 
 
@@ -124,30 +125,48 @@ def _refit_on_windows(fit, matches, sides, windows, progress, max_shift=MAX_SHIF
 
 def rival_refiner(fit, matches, reference_semantic, target_semantic, *, coverage=None,
                   cell=None, search):
-    """A callable(Affine) → (WindowPairs, refined Affine) refining a hypothesis as a rescued
-    fit is refined (polished on the whole overlap, then window by window with the longer
-    reach), so the verification can weigh hypotheses by the windows that align under each.
-    The pairs are those of the last round; none when the windows did not refine it. Each
-    hypothesis is refined once however often it is asked for."""
-    done = {}
+    """A Rival for the verification: called with an Affine, it gives (WindowPairs, refined
+    Affine), the hypothesis refined as a rescued fit is (polished on the whole overlap, then
+    window by window with the longer reach), so hypotheses can be weighed by the windows
+    that align under each; the pairs are those of the last round, none when the windows did
+    not refine it. Each hypothesis is refined once however often it is asked for."""
+    return Rival(fit, matches, (reference_semantic, target_semantic),
+                 dict(coverage=coverage, cell=cell, window=WINDOW), search)
 
-    def refine_rival(transform):
+
+class Rival:
+    def __init__(self, fit, matches, sides, windows, search):
+        self.fit, self.matches, self.sides = fit, matches, sides
+        self.windows, self.search, self.done = windows, search, {}
+
+    def __call__(self, transform):
         key = (transform.a, transform.b, transform.c, transform.d, transform.e, transform.f)
-        if key not in done:     # the verification asks for the transform's own more than once
-            done[key] = _refine_rival(transform)
-        return done[key]
+        if key not in self.done:     # the verification asks for the transform's own more than once
+            self.done[key] = self._refined(transform)
+        return self.done[key]
 
-    def _refine_rival(transform):
-        polished = _polished(replace(fit, transform=transform), matches, search)
-        refined, summary, pairs = _refit_on_windows(
-            polished, matches, (reference_semantic, target_semantic),
-            dict(coverage=coverage, cell=cell, window=WINDOW), NO_PROGRESS, RESCUE_SHIFT,
-            RESCUE_WINDOWS)
+    def _refined(self, transform):
+        polished = _polished(replace(self.fit, transform=transform), self.matches, self.search)
+        refined, summary, pairs = _refit_on_windows(polished, self.matches, self.sides,
+                                                    self.windows, NO_PROGRESS, RESCUE_SHIFT,
+                                                    RESCUE_WINDOWS)
         if not summary["applied"]:
             pairs = replace(pairs, src=pairs.src[:0], dst=pairs.dst[:0],
                             information=pairs.information[:0])
         return pairs, refined.transform
-    return refine_rival
+
+    def agreement(self, transform):
+        """How the windows with markings on both sides meet under `transform`: `aligned`
+        within MAX_SHIFT cells, `displaced` (the same paint, correlated farther off, up to
+        REACH cells), the rest unlike (the two segmentations differ there). Unlike windows
+        say nothing of the transform; displaced ones speak against it."""
+        pairs = window_pairs(*self.sides, transform, max_shift=REACH, **self.windows)
+        cell = pairs.summary["cell_size"]
+        off = np.hypot(*(np.column_stack(transform.apply(*pairs.src.T)) - pairs.dst).T) / cell
+        aligned = int(np.sum(off <= MAX_SHIFT))
+        return {"windows": pairs.summary["windows"],
+                "with_markings": pairs.summary["with_markings"], "aligned": aligned,
+                "displaced": len(off) - aligned, "reach_cells": REACH}
 
 
 def window_matches(pairs):

@@ -67,3 +67,34 @@ def test_accepting_doubt_keeps_a_doubtful_transform_but_never_a_failed_one(semre
         assert "verification failed" in str(exc) and not out.exists()
         return
     assert result["VERDICT"] == "doubtful" and Path(result["TRANSFORM"]).exists()
+
+
+def test_with_too_few_matches_the_alignment_stands_in(semreg_provider, tmp_path):
+    """Three matches cannot fit a transform worth refining: with the semantic rasters, the
+    whole-overlap alignment refined on the windows is verified in their place, and the
+    products list the windows it stands on."""
+    import json
+
+    import processing
+
+    pair = make_pair(str(tmp_path / "pair"), SceneParams.test(seed=3))
+    truth = pair["truth_affine"]
+    dst = np.array([[250010.0, 2650020.0], [250020.0, 2650030.0], [250030.0, 2650040.0]])
+    src = np.column_stack(truth.inverse().apply(*dst.T))
+    matches = str(tmp_path / "three.gpkg")
+    write_matches(matches, Matches(src, dst, np.ones(3), np.zeros(3, int), np.zeros(3, int),
+                                   ["t"] * 3), raster_grid(pair["ortho"]).crs_wkt)
+    out = tmp_path / "t.json"
+    result = processing.run("semreg:estimatetransform", {
+        "INPUT": matches, "REFERENCE_SEMANTIC": pair["ortho_semantic"],
+        "TARGET_SEMANTIC": pair["intensity_semantic"], "TARGET": pair["intensity"],
+        "TRANSFORM": str(out), "RESIDUALS": str(tmp_path / "residuals.gpkg")})
+    doc = json.loads(out.read_text())
+    assert result["VERDICT"] == "ok" and doc["verification"]["source"] == "alignment"
+    assert result["N_MATCHES"] == doc["residuals"]["n"] == \
+        doc["verification"]["window_support"]["windows"] >= 6
+    x0, y0, x1, y1 = raster_grid(pair["intensity"]).bounds
+    gx, gy = np.meshgrid(np.linspace(x0, x1, 9), np.linspace(y0, y1, 9))
+    from semantic_registration.core.transform import read_transform_json
+    found = read_transform_json(str(out))[0]
+    assert np.hypot(*(np.array(found.apply(gx, gy)) - np.array(truth.apply(gx, gy)))).max() < 0.08
