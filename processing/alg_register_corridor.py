@@ -4,7 +4,8 @@ import os
 
 from qgis.core import (QgsProcessing, QgsProcessingMultiStepFeedback,
                        QgsProcessingOutputFile, QgsProcessingOutputMultipleLayers,
-                       QgsProcessingOutputNumber, QgsProcessingOutputString,
+                       QgsProcessingOutputNumber, QgsProcessingOutputRasterLayer,
+                       QgsProcessingOutputString,
                        QgsProcessingParameterBoolean, QgsProcessingParameterEnum,
                        QgsProcessingParameterFolderDestination,
                        QgsProcessingParameterMultipleLayers, QgsProcessingParameterNumber,
@@ -32,8 +33,9 @@ class RegisterCorridorAlgorithm(SemregAlgorithm):
             "that were refused or disagree with their neighbours are bridged from the trusted "
             "ones and flagged. Segments run as Dask tasks (a local cluster, or an existing "
             "one); a rerun into the same folder skips finished segments. Writes corridor.json, "
-            "segments.json, corridor_manifest.json, corridor_report.html (the drift plot) and "
-            "one folder per segment.")
+            "corridor_shift.tif (the correction per place: bands dx and dy in metres, in the "
+            "ortho's CRS, nodata away from the drive), segments.json, corridor_manifest.json, "
+            "corridor_report.html (the drift plot) and one folder per segment.")
 
     def initAlgorithm(self, config=None):  # noqa: N802 (QGIS API name)
         d, r = CorridorRunParams(), RegisterParams(max_rotation=5.0)
@@ -84,11 +86,21 @@ class RegisterCorridorAlgorithm(SemregAlgorithm):
         p(QgsProcessingParameterBoolean("WRITE_REGISTERED", self.tr("Write corrected LAZ"),
                                         False),
           "Also write corrected copies of the tiles into ‹folder›/registered.")
+        p(QgsProcessingParameterNumber("SHIFT_CELL", self.tr("Shift field cell size (m)"),
+                                       Number.Double, d.shift_cell, minValue=0.01),
+          "Cell size of corridor_shift.tif, the correction per place (the correction changes "
+          "over tens of metres, so a metre is plenty).", advanced=True)
+        p(QgsProcessingParameterNumber("SHIFT_BUFFER", self.tr("Shift field reach (m)"),
+                                       Number.Double, d.shift_buffer, minValue=0.1),
+          "How far either side of the drive's path the shift field has values; farther "
+          "cells are nodata.", advanced=True)
         for name, label in (("CORRIDOR", "Corridor correction (JSON)"),
                             ("SEGMENTS", "Segment results (JSON)"),
                             ("MANIFEST", "Corridor manifest"),
                             ("REPORT", "Drift plot and segments (HTML)")):
             self.addOutput(QgsProcessingOutputFile(name, self.tr(label)))
+        self.addOutput(QgsProcessingOutputRasterLayer("SHIFT_FIELD",
+                                                      self.tr("Correction as a shift field")))
         for name, label in (("N_SEGMENTS", "Segments"), ("N_TRUSTED", "Trusted segments"),
                             ("N_SKIPPED", "Segments skipped (finished before)")):
             self.addOutput(QgsProcessingOutputNumber(name, self.tr(label)))
@@ -113,7 +125,7 @@ class RegisterCorridorAlgorithm(SemregAlgorithm):
                                      f"{knot['reason']}", fatalError=False)
         out = {"OUTPUT_FOLDER": folder, "CORRIDOR": paths["corridor"],
                "SEGMENTS": paths["segments"], "MANIFEST": paths["manifest"],
-               "REPORT": paths["report"],
+               "REPORT": paths["report"], "SHIFT_FIELD": paths["shift_field"],
                "N_SEGMENTS": len(manifest["segments"]),
                "N_TRUSTED": corridor.extra["trusted_segments"],
                "N_SKIPPED": manifest["skipped"], "FLAGGED": ",".join(map(str, flagged)),
@@ -134,5 +146,6 @@ class RegisterCorridorAlgorithm(SemregAlgorithm):
             scheduler=self.parameterAsString(parameters, "SCHEDULER", context).strip(),
             accept_doubtful=self.parameterAsBool(parameters, "ACCEPT_DOUBTFUL", context),
             max_jump=number("MAX_JUMP"),
+            shift_cell=number("SHIFT_CELL"), shift_buffer=number("SHIFT_BUFFER"),
             register=RegisterParams(cell_size=cell, max_offset=number("MAX_OFFSET"),
                                     max_rotation=number("MAX_ROTATION")))

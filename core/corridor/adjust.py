@@ -15,8 +15,9 @@ from .correction import KEYS, Corridor
 MAX_JUMP = 0.25     # metres
 
 
-def build_corridor(results, crs, parameter, path, accept_doubtful=False, max_jump=MAX_JUMP):
-    """The Corridor of a run's segment results (those with points)."""
+def build_corridor(results, crs, parameter, path, accept_doubtful=False, max_jump=MAX_JUMP,
+                   track=None):
+    """The Corridor of a run's segment results (those with points); `track` is the plan's."""
     rows = sorted((r for r in results if r.get("points")), key=lambda r: r["centre"])
     accepted = ("ok", "doubtful") if accept_doubtful else ("ok",)
     trust = [r.get("status") == "ok" and r.get("verdict") in accepted for r in rows]
@@ -35,7 +36,7 @@ def build_corridor(results, crs, parameter, path, accept_doubtful=False, max_jum
     flagged = [k["segment"] for k in knots if k["bridged"]]
     return Corridor(at, coefs, crs, parameter, path, knots,
                     extra={"flagged_segments": flagged, "trusted_segments": len(good),
-                           "max_jump_m": max_jump})
+                           "max_jump_m": max_jump}, track=track)
 
 
 def _coefs(result):

@@ -17,19 +17,21 @@ from ..transform import DIRECTION, read_json
 PARAMETERS = ("gps_time", "distance")
 KEYS = ("a", "b", "c", "d", "e", "f")
 CONTRACT = ("type", "crs", "direction", "parameter", "interpolation", "extrapolation", "knots",
-            "path")
+            "path", "track")
 
 
 class Corridor:
     """Knots (parameter values `at`, an (n, 6) array of a–f) and how to evaluate them."""
 
-    def __init__(self, at, coefs, crs, parameter="gps_time", path=None, knots=None, extra=None):
+    def __init__(self, at, coefs, crs, parameter="gps_time", path=None, knots=None, extra=None,
+                 track=None):
         order = np.argsort(at, kind="stable")
         self.at = np.asarray(at, float)[order]
         self.coefs = np.asarray(coefs, float).reshape(-1, 6)[order]
         self.crs, self.parameter, self.path = crs, parameter, path
         self.knots = [knots[i] for i in order] if knots else [{} for _ in order]
         self.extra = extra or {}
+        self.track = None if track is None else np.asarray(track, float).reshape(-1, 3)
 
     def coefficients(self, t):
         """a–f at each parameter value of `t`: an (n, 6) array."""
@@ -53,6 +55,26 @@ class Corridor:
             return np.asarray(gps_time, float)
         return distance_along(self.path, x, y)
 
+    def parameter_at(self, x, y):
+        """(parameter, distance to the track) of places (x, y): those of the nearest point of
+        the track polyline, the parameter linear along each of its pieces. Where the drive
+        passes a place twice, the nearer pass wins."""
+        if self.track is None or len(self.track) < 2:
+            raise InputError("this corridor correction has no track (the drive's path), so it "
+                             "cannot say which part of the drive a place belongs to; run "
+                             "semreg:registercorridor again to write one")
+        x, y = np.asarray(x, float), np.asarray(y, float)
+        best_d2, best_t = np.full(x.shape, np.inf), np.zeros(x.shape)
+        for (t0, x0, y0), (t1, x1, y1) in zip(self.track[:-1], self.track[1:]):
+            ux, uy = x1 - x0, y1 - y0
+            length2 = ux * ux + uy * uy
+            u = np.zeros(x.shape) if length2 == 0 else \
+                np.clip(((x - x0) * ux + (y - y0) * uy) / length2, 0.0, 1.0)
+            d2 = (x - x0 - u * ux) ** 2 + (y - y0 - u * uy) ** 2
+            nearer = d2 < best_d2
+            best_d2[nearer], best_t[nearer] = d2[nearer], (t0 + u * (t1 - t0))[nearer]
+        return best_t, np.sqrt(best_d2)
+
     def to_dict(self):
         knots = [{"at": float(t), **dict(zip(KEYS, map(float, c))), **meta}
                  for t, c, meta in zip(self.at, self.coefs, self.knots)]
@@ -61,6 +83,8 @@ class Corridor:
                "extrapolation": "constant", "knots": knots}
         if self.path is not None:
             doc["path"] = [list(map(float, p)) for p in self.path]
+        if self.track is not None:
+            doc["track"] = self.track.tolist()
         return {**doc, **self.extra}
 
 
@@ -97,7 +121,8 @@ def read_corridor_json(path):
     meta = [{k: v for k, v in knot.items() if k != "at" and k not in KEYS}
             for knot in doc["knots"]]
     extra = {k: v for k, v in doc.items() if k not in CONTRACT}
-    return Corridor(at, coefs, doc["crs"], doc["parameter"], doc.get("path"), meta, extra)
+    return Corridor(at, coefs, doc["crs"], doc["parameter"], doc.get("path"), meta, extra,
+                    doc.get("track"))
 
 
 def _problem(doc):

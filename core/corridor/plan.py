@@ -33,6 +33,9 @@ class Plan:
     path: list          # the axis line [[x0, y0], [x1, y1]] for "distance", else None
     segments: list = field(default_factory=list)
     tile_ranges: dict = field(default_factory=dict)   # file → [lo, hi] of the parameter
+    # the drive's path as [[parameter, x, y], ...]: the points' mean position per time bin,
+    # or the axis line's two ends; where on the ground each value of the parameter lies
+    track: list = None
 
     def to_dict(self):
         return asdict(self)
@@ -40,7 +43,7 @@ class Plan:
     @classmethod
     def from_dict(cls, doc):
         return cls(doc["parameter"], doc["path"], [Segment(**s) for s in doc["segments"]],
-                   doc["tile_ranges"])
+                   doc["tile_ranges"], doc.get("track"))
 
 
 def plan_segments(pointclouds, segment_length, progress=NO_PROGRESS):
@@ -92,25 +95,29 @@ def _by_time(pointclouds, segment_length, progress):
         k = np.floor(t / TIME_BIN).astype(np.int64)
         keys, inv = np.unique(k, return_inverse=True)
         bins.append((keys, np.bincount(inv, np.asarray(pts.x)), np.bincount(inv, np.asarray(pts.y)),
-                     np.bincount(inv)))
+                     np.bincount(inv, t), np.bincount(inv)))
     if not bins:
         raise InputError(f"the point clouds {', '.join(map(str, pointclouds))} hold no points")
-    keys, xy = _merge(bins)
+    keys, means = _merge(bins)
+    xy = means[:, :2]
     step = np.hypot(*np.diff(xy, axis=0).T)
     driven = np.concatenate([[0.0], np.cumsum(step)])
     times = (keys + 0.5) * TIME_BIN
     cuts = _cuts(driven, segment_length)
     edges = [keys[0] * TIME_BIN] + [float(np.interp(c, driven, times)) for c in cuts] \
         + [(keys[-1] + 1) * TIME_BIN]
-    return Plan("gps_time", None, _segments(edges, ranges), ranges)
+    # the mean time of a bin's points, not its middle: a bin the drive only enters holds its
+    # first points, and their mean position belongs to their own time
+    track = [[float(t), float(x), float(y)] for x, y, t in means]
+    return Plan("gps_time", None, _segments(edges, ranges), ranges, track)
 
 
 def _merge(bins):
-    """Sum the per-chunk bins by key: (sorted keys, mean (x, y) per key)."""
+    """Sum the per-chunk bins by key: (sorted keys, mean x, y and time per key)."""
     keys = np.concatenate([b[0] for b in bins])
     uniq, inv = np.unique(keys, return_inverse=True)
-    sums = [np.bincount(inv, np.concatenate([b[i] for b in bins])) for i in (1, 2, 3)]
-    return uniq, np.column_stack([sums[0] / sums[2], sums[1] / sums[2]])
+    sums = [np.bincount(inv, np.concatenate([b[i] for b in bins])) for i in (1, 2, 3, 4)]
+    return uniq, np.column_stack([sums[0] / sums[3], sums[1] / sums[3], sums[2] / sums[3]])
 
 
 def _cuts(driven, segment_length):
@@ -145,7 +152,8 @@ def _by_axis(pointclouds, segment_length, progress):
     n_seg = max(1, int(round((hi - lo) / segment_length)))
     edges = list(np.linspace(0.0, hi - lo, n_seg + 1))
     edges[-1] = np.nextafter(edges[-1], np.inf)   # the farthest point belongs to the last one
-    return Plan("distance", line, _segments(edges, ranges), ranges)
+    track = [[0.0, *line[0]], [float(hi - lo), *line[1]]]
+    return Plan("distance", line, _segments(edges, ranges), ranges, track)
 
 
 def _widen(ranges, path, lo, hi):

@@ -3,7 +3,8 @@
 The folder holds `corridor_manifest.json` (inputs, the plan, each segment's status and whether
 it is finished), `segment_NNN/` (the chain's products and `segment.json`), `segments.json`
 (per-segment transforms and verdicts), `corridor.json` (the correction, DESIGN.md's
-contract) and `corridor_report.html` (the drift plot and the segments). A rerun into the
+contract), `corridor_shift.tif` (the same correction as a shift field per place) and
+`corridor_report.html` (the drift plot and the segments). A rerun into the
 same folder with the same inputs and segmentation reuses the plan and skips finished
 segments (registered, or refused by the data: both are answers); what a killed run left
 half-written (hidden `.*.part*` files) is cleared first.
@@ -23,10 +24,12 @@ from .correction import write_corridor_json
 from .engine import run_tasks
 from .plan import Plan, plan_segments
 from .plot import write_corridor_report
+from .shift_field import check_settings as check_shift_settings, write_shift_field
 from .task import read_result, run_segment, segment_spec
 
 FILES = {"manifest": "corridor_manifest.json", "corridor": "corridor.json",
-         "segments": "segments.json", "report": "corridor_report.html"}
+         "segments": "segments.json", "report": "corridor_report.html",
+         "shift_field": "corridor_shift.tif"}
 FINISHED = ("ok", "refused")
 
 
@@ -39,6 +42,8 @@ class CorridorRunParams:
     scheduler: str = ""                # address of an existing Dask scheduler
     accept_doubtful: bool = False
     max_jump: float = MAX_JUMP
+    shift_cell: float = 1.0            # metres per cell of the shift field
+    shift_buffer: float = 30.0         # metres either side of the track it covers
     register: RegisterParams = field(default_factory=lambda: RegisterParams(max_rotation=5.0))
 
 
@@ -50,12 +55,13 @@ def register_corridor(ortho, pointclouds, folder, params=None, progress=NO_PROGR
     if not pointclouds:
         raise InputError("no point cloud given; pass the drive's LAS/LAZ tiles")
     grid = ortho_grid(ortho)
+    check_shift_settings(params.shift_cell, params.shift_buffer)
     for name in FILES.values():
         check_not_input(os.path.join(folder, name), [os.fspath(ortho), *pointclouds])
     os.makedirs(folder, exist_ok=True)
     _clear_partial(folder)
     paths = {k: os.path.join(folder, v) for k, v in FILES.items()}
-    for key in ("corridor", "segments", "report"):   # a refused run must not leave old ones
+    for key in ("corridor", "segments", "report", "shift_field"):   # none left from before
         if os.path.exists(paths[key]):
             os.remove(paths[key])
     start = time.perf_counter()
@@ -74,14 +80,17 @@ def register_corridor(ortho, pointclouds, folder, params=None, progress=NO_PROGR
             log(_line(result))
 
     _, manifest["engine"] = run_tasks(run_segment, todo, params.engine, params.workers,
-                                      params.scheduler, progress.sub(0.05, 0.98), record)
+                                      params.scheduler, progress.sub(0.05, 0.96), record)
     results = [read_result(s["folder"]) or _missing(s, manifest) for s in specs]
     write_json(paths["segments"], results, default=str)
     corridor = build_corridor(results, _crs_name(grid.crs_wkt), plan.parameter, plan.path,
-                              params.accept_doubtful, params.max_jump)
+                              params.accept_doubtful, params.max_jump, plan.track)
     write_corridor_json(paths["corridor"], corridor)
+    write_shift_field(paths["shift_field"], corridor, params.shift_cell, params.shift_buffer,
+                      progress.sub(0.96, 0.99))
     write_corridor_report(paths["report"], corridor, results)
-    manifest.update(corridor=paths["corridor"], flagged=corridor.extra["flagged_segments"],
+    manifest.update(corridor=paths["corridor"], shift_field=paths["shift_field"],
+                    flagged=corridor.extra["flagged_segments"],
                     seconds=round(time.perf_counter() - start, 2))
     write_json(paths["manifest"], manifest, default=str)
     progress.set(1.0)
@@ -99,7 +108,9 @@ def _manifest_start(path, ortho, grid, pointclouds, params, progress):
     shape = {"segment_length": params.segment_length, "margin": params.margin,
              "register": asdict(params.register), "accept_doubtful": params.accept_doubtful}
     old = _read(path)
-    if old and old.get("inputs") == inputs and old.get("shape") == shape:
+    # a plan written before plans carried the drive's track cannot give the shift field
+    if old and old.get("inputs") == inputs and old.get("shape") == shape \
+            and old["plan"].get("track"):
         return old
     _forget_segments(os.path.dirname(path))
     plan = plan_segments(pointclouds, params.segment_length, progress)

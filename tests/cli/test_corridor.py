@@ -67,6 +67,35 @@ def _centre(folder, index):
     return json.loads((folder / f"segment_{index:03d}" / "segment.json").read_text())["centre"]
 
 
+def test_shift_field_is_the_correction_per_place(run, qgis_app):
+    from osgeo import gdal
+    from qgis.core import QgsRasterLayer
+
+    folder, results, _ = run
+    path = results["SHIFT_FIELD"]
+    manifest = json.loads((folder / "corridor_manifest.json").read_text())
+    assert path == str(folder / "corridor_shift.tif") == manifest["shift_field"]
+    layer = QgsRasterLayer(path, "shift")
+    assert layer.isValid() and layer.bandCount() == 2
+    assert layer.crs().authid() == "EPSG:3826"
+    ds = gdal.Open(path)
+    g, nodata = ds.GetGeoTransform(), ds.GetRasterBand(1).GetNoDataValue()
+    dx, dy = (ds.GetRasterBand(b).ReadAsArray().astype(float) for b in (1, 2))
+    assert dx[0, 0] == nodata and dy[-1, -1] == nodata     # corners: beyond the reach
+    corridor = _corridor(results["CORRIDOR"])
+    assert len(corridor.track) > 20                 # a position per half second of drive
+    for t, x, y in corridor.track:                  # cells the drive passed over
+        col, row = int((x - g[0]) // g[1]), int((y - g[3]) // g[5])
+        cx, cy = g[0] + g[1] * (col + 0.5), g[3] + g[5] * (row + 0.5)
+        at, _ = corridor.parameter_at(np.array([cx]), np.array([cy]))
+        ex, ey = corridor.apply([cx], [cy], at)
+        assert abs(dx[row, col] - (ex[0] - cx)) < 1e-5 and abs(dy[row, col] - (ey[0] - cy)) < 1e-5
+        # and near the correction at the time the drive passed (the cell's centre is up to
+        # 0.7 m, a few hundredths of a second, from where the track passed)
+        vx, vy = corridor.apply([cx], [cy], [t])
+        assert np.hypot(dx[row, col] - (vx[0] - cx), dy[row, col] - (vy[0] - cy)) < 0.005
+
+
 def test_refused_segment_is_bridged_and_flagged(run):
     folder, results, err = run
     assert results["FLAGGED"] == "1"

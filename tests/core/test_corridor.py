@@ -74,6 +74,9 @@ def test_plan_cuts_by_gps_time_and_lists_only_the_tiles_a_segment_touches(tmp_pa
              for k, m in enumerate([x < X0 + 60, x >= X0 + 60])]
     plan = plan_segments(tiles, 40.0)
     assert plan.parameter == "gps_time" and len(plan.segments) >= 3
+    # the track: where the drive was per half second (the points' mean position then)
+    track = np.array(plan.track)
+    assert np.allclose(track[:, 1], X0 + 10.0 * track[:, 0], rtol=0, atol=0.01)
     edges = [(s.lo, s.hi) for s in plan.segments]
     assert edges[0][0] <= 0.0 and edges[-1][1] > 12.0
     assert all(a[1] == b[0] for a, b in zip(edges, edges[1:]))    # no gap, no overlap
@@ -88,6 +91,62 @@ def test_plan_without_gps_time_goes_along_the_drive_axis(tmp_path):
     (ax, ay), (bx, by) = plan.path
     assert np.hypot(bx - ax, by - ay) == pytest.approx(100.0, abs=0.01)
     assert abs((bx - ax) * 0.8 - (by - ay) * 0.6) < 0.01        # along the drive
+
+
+def _tracked_corridor():
+    """_corridor() with a straight track along y = Y0 + 0.5 (on cell centres of a 1 m grid),
+    10 m/s from X0 + 0.5 at t = 0: a place's parameter is then np.interp of its x."""
+    corridor, _ = _corridor()
+    corridor.track = np.array([[t, X0 + 0.5 + 10.0 * t, Y0 + 0.5] for t in (0.0, 4.0, 12.0)])
+    return corridor
+
+
+def test_shift_field_holds_the_correction_at_each_cell(tmp_path):
+    from osgeo import gdal
+
+    from semantic_registration.core.corridor.shift_field import write_shift_field
+
+    corridor = _tracked_corridor()
+    path = write_shift_field(str(tmp_path / "shift.tif"), corridor, cell=1.0, buffer=6.0)
+    ds = gdal.Open(path)
+    assert ds.RasterCount == 2 and ds.GetRasterBand(1).DataType == gdal.GDT_Float32
+    assert [ds.GetRasterBand(b).GetDescription() for b in (1, 2)] == ["dx", "dy"]
+    assert "3826" in ds.GetProjection() and ds.GetRasterBand(1).GetUnitType() == "m"
+    nodata = ds.GetRasterBand(1).GetNoDataValue()
+    dx, dy = (ds.GetRasterBand(b).ReadAsArray().astype(float) for b in (1, 2))
+    g = ds.GetGeoTransform()
+    x = g[0] + g[1] * (np.arange(ds.RasterXSize) + 0.5)
+    y = g[3] + g[5] * (np.arange(ds.RasterYSize) + 0.5)
+    gx, gy = np.meshgrid(x, y)
+    track = corridor.track
+    t = np.interp(gx, track[:, 1], track[:, 0])       # the nearest track point's time
+    ex, ey = corridor.apply(gx.ravel(), gy.ravel(), t.ravel())
+    ex, ey = ex.reshape(gx.shape) - gx, ey.reshape(gy.shape) - gy
+    # distance to the track: across it, and beyond its ends
+    beyond = np.maximum(track[0, 1] - gx, 0) + np.maximum(gx - track[-1, 1], 0)
+    inside = np.hypot(gy - track[0, 2], beyond) <= 6.0
+    assert inside.sum() > 1000 and (~inside).sum() > 0
+    assert np.abs(dx[inside] - ex[inside]).max() < 1e-5
+    assert np.abs(dy[inside] - ey[inside]).max() < 1e-5
+    assert (dx[~inside] == nodata).all() and (dy[~inside] == nodata).all()
+    # the correction varies along the drive: the field is not one shift
+    assert np.ptp(dx[inside]) > 0.1
+
+
+def test_shift_field_needs_the_track(tmp_path):
+    from semantic_registration.core.corridor.shift_field import write_shift_field
+
+    with pytest.raises(InputError, match="no track"):
+        write_shift_field(str(tmp_path / "s.tif"), _corridor()[0])
+    with pytest.raises(InputError, match="positive lengths"):
+        write_shift_field(str(tmp_path / "s.tif"), _tracked_corridor(), cell=0.0)
+    assert not list(tmp_path.iterdir())
+
+
+def test_the_track_survives_the_json(tmp_path):
+    corridor = _tracked_corridor()
+    write_corridor_json(tmp_path / "c.json", corridor)
+    assert np.array_equal(read_corridor_json(tmp_path / "c.json").track, corridor.track)
 
 
 def _result(i, centre, affine, status="ok", verdict="ok"):
