@@ -5,17 +5,22 @@ corridor's path line), so the correction is continuous across segment joins and 
 and tile edges alike. Streamed chunk by chunk; every attribute and VLR is kept; inputs are
 never written over. Only point clouds carry a time per point: rasters and vector files are
 refused with the reason.
+
+The correction is in the ortho's CRS. A file in another CRS has its points moved into that
+CRS first (core/reproject.py), then corrected, and is written in the correction's CRS; a file
+that names no CRS is taken to be in it already.
 """
-import copy
 import os
 
 import laspy
-import numpy as np
 
 from .apply import POINT_CLOUD_EXT, open_las, registered_name
 from .atomic import atomic_path, check_not_input
 from .errors import InputError
 from .progress import NO_PROGRESS
+from .rasterize.lasio import header_crs
+from .raster_io import crs_wkt
+from .reproject import Reprojection, moved_points
 
 
 def apply_corridor_to_las(src, dst, corridor, chunk_size=1_000_000, progress=NO_PROGRESS):
@@ -27,19 +32,30 @@ def apply_corridor_to_las(src, dst, corridor, chunk_size=1_000_000, progress=NO_
             raise InputError(f"point cloud {src} has no GPS time, and the corridor correction "
                              "varies with GPS time; give the drive's own tiles (point formats "
                              "1, 3, 5–10 carry it)")
-        header = copy.deepcopy(reader.header)
+        reprojection = _into_correction_crs(src, reader.header, corridor)
         total, done = max(reader.header.point_count, 1), 0
-        with laspy.open(tmp, mode="w", header=header,
+        with laspy.open(tmp, mode="w", header=reprojection.header_for(reader.header),
                         do_compress=str(dst).lower().endswith(".laz")) as writer:
             for points in reader.chunk_iterator(chunk_size):
-                x, y = np.asarray(points.x), np.asarray(points.y)
+                x, y = reprojection.xy(points.x, points.y)
                 t = corridor.parameter_of(x, y, points.gps_time if corridor.parameter ==
                                           "gps_time" else None)
-                points.x, points.y = corridor.apply(x, y, t)
+                cx, cy = corridor.apply(x, y, t)
+                if reprojection.identity:
+                    points.x, points.y = cx, cy
+                else:
+                    points = moved_points(points, writer.header, cx, cy)
                 writer.write_points(points)
                 done += len(points)
                 progress.step(done / total)
     return done
+
+
+def _into_correction_crs(src, header, corridor):
+    """From the file's CRS to the correction's; nothing to do when the file names none."""
+    target = crs_wkt(corridor.crs)
+    box = (header.mins[0], header.mins[1], header.maxs[0], header.maxs[1])
+    return Reprojection(header_crs(src, header) or target, target, box)
 
 
 def apply_corridor_to_files(paths, corridor, folder, suffix="_registered", progress=NO_PROGRESS):

@@ -13,7 +13,7 @@ from ..core.match.methods import METHODS
 from ..core.pipeline import RegisterParams, register
 from .alg_rasterize import GROUND
 from .base import SemregAlgorithm, progress_for
-from .qgis_io import control_points_from_source, crs_strings, raster_file
+from .qgis_io import control_points_from_source, raster_file
 from .styles import load_styled, style_markings, style_matches, style_residuals
 
 Number = QgsProcessingParameterNumber.Type
@@ -137,7 +137,7 @@ class RegisterAlgorithm(SemregAlgorithm):
         params = RegisterParams(
             cell_size=(self.parameterAsDouble(parameters, "CELL_SIZE", context)
                        if parameters.get("CELL_SIZE") not in (None, "") else None),
-            crs=self._crs(parameters, context),
+            crs=self.override_crs(parameters, context),
             ground=enum("GROUND", GROUND), segmentation=enum("SEGMENTATION", SEGMENTATION),
             ortho_model=self.parameterAsFile(parameters, "ORTHO_MODEL", context) or None,
             intensity_model=self.parameterAsFile(parameters, "INTENSITY_MODEL", context) or None,
@@ -173,10 +173,4 @@ class RegisterAlgorithm(SemregAlgorithm):
         feedback.pushInfo(f"registered with {out['N_KEPT']} matches, verification "
                           f"{out['VERDICT']}; timings (s): {manifest['timings_s']}")
         return out
-
-    def _crs(self, parameters, context):
-        if parameters.get("CRS") in (None, ""):
-            return None
-        crs = self.parameterAsCrs(parameters, "CRS", context)
-        return crs_strings(crs)[1] if crs.isValid() else None
 

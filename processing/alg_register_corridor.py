@@ -6,7 +6,8 @@ from qgis.core import (QgsProcessing, QgsProcessingMultiStepFeedback,
                        QgsProcessingOutputFile, QgsProcessingOutputMultipleLayers,
                        QgsProcessingOutputNumber, QgsProcessingOutputRasterLayer,
                        QgsProcessingOutputString,
-                       QgsProcessingParameterBoolean, QgsProcessingParameterEnum,
+                       QgsProcessingParameterBoolean, QgsProcessingParameterCrs,
+                       QgsProcessingParameterEnum,
                        QgsProcessingParameterFolderDestination,
                        QgsProcessingParameterMultipleLayers, QgsProcessingParameterNumber,
                        QgsProcessingParameterRasterLayer, QgsProcessingParameterString)
@@ -45,7 +46,12 @@ class RegisterCorridorAlgorithm(SemregAlgorithm):
           "are read).")
         p(QgsProcessingParameterMultipleLayers("POINTCLOUDS", self.tr("Drive tiles (LAS/LAZ)"),
                                                QgsProcessing.SourceType.TypeFile),
-          "Every LAS/LAZ tile of the drive, in the ortho's CRS.")
+          "Every LAS/LAZ tile of the drive, all in one CRS: the ortho's, or another one "
+          "(a national grid), whose points are then moved into the ortho's CRS with PROJ as "
+          "they are read; the correction is in the ortho's CRS.")
+        p(QgsProcessingParameterCrs("CRS", self.tr("Point-cloud CRS (override)"), optional=True),
+          "The tiles' CRS, for files that do not carry one (or carry a wrong one).",
+          advanced=True)
         p(QgsProcessingParameterFolderDestination("OUTPUT_FOLDER", self.tr("Output folder")),
           "Folder for the corridor products; a rerun into it skips finished segments.")
         p(QgsProcessingParameterNumber("SEGMENT_LENGTH", self.tr("Segment length (m)"),
@@ -147,5 +153,6 @@ class RegisterCorridorAlgorithm(SemregAlgorithm):
             accept_doubtful=self.parameterAsBool(parameters, "ACCEPT_DOUBTFUL", context),
             max_jump=number("MAX_JUMP"),
             shift_cell=number("SHIFT_CELL"), shift_buffer=number("SHIFT_BUFFER"),
-            register=RegisterParams(cell_size=cell, max_offset=number("MAX_OFFSET"),
+            register=RegisterParams(cell_size=cell, crs=self.override_crs(parameters, context),
+                                    max_offset=number("MAX_OFFSET"),
                                     max_rotation=number("MAX_ROTATION")))

@@ -16,6 +16,7 @@ from ..core.errors import SemregError
 from ..core.progress import Progress
 from ..installer.deps import problem_text, problems
 from .labels import option_label
+from .qgis_io import crs_strings
 
 HELP_URL = "https://github.com/semantic-registration/semantic_registration#readme"
 
@@ -106,6 +107,13 @@ class SemregAlgorithm(QgsProcessingAlgorithm):
 
     def run_stage(self, parameters, context, feedback):
         raise NotImplementedError
+
+    def override_crs(self, parameters, context, name="CRS"):
+        """WKT of an optional CRS parameter, or None when it is not set."""
+        if parameters.get(name) in (None, ""):
+            return None
+        crs = self.parameterAsCrs(parameters, name, context)
+        return crs_strings(crs)[1] if crs.isValid() else None
 
 
 def progress_for(feedback):

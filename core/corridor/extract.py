@@ -11,6 +11,7 @@ from osgeo import gdal
 from ..atomic import atomic_path
 from ..errors import InputError
 from ..raster_io import GTIFF_OPTIONS
+from ..reproject import moved_points
 from .correction import distance_along
 
 CHUNK = 1_000_000
@@ -25,25 +26,34 @@ class Extract:
     centre: float       # mean parameter value of its points (where its knot goes)
 
 
-def extract_points(segment, parameter, path, out):
-    """Write the points of `segment` (parameter in [lo, hi)) to `out`; returns an Extract."""
+def extract_points(segment, parameter, path, out, reprojection=None):
+    """Write the points of `segment` (parameter in [lo, hi)) to `out`; returns an Extract.
+    With a `reprojection` that moves them (core/reproject.py), `out` holds them in its target
+    CRS (the ortho's), and the bounds are there."""
+    moving = reprojection is not None and not reprojection.identity
     writer, n, total = None, 0, 0.0
     lo_xy, hi_xy = np.full(2, np.inf), np.full(2, -np.inf)
     with atomic_path(out) as tmp:
         try:
             for tile in segment.tiles:
                 with laspy.open(os.fspath(tile)) as reader:
+                    header = reprojection.header_for(reader.header) if moving else \
+                        copy.deepcopy(reader.header)
                     for pts in reader.chunk_iterator(CHUNK):
-                        x, y = np.asarray(pts.x), np.asarray(pts.y)
+                        x, y = reprojection.xy(pts.x, pts.y) if moving else \
+                            (np.asarray(pts.x), np.asarray(pts.y))
                         t = np.asarray(pts.gps_time) if parameter == "gps_time" else \
                             distance_along(path, x, y)
                         keep = (t >= segment.lo) & (t < segment.hi)
                         if not keep.any():
                             continue
                         if writer is None:
-                            writer = laspy.open(tmp, mode="w", header=copy.deepcopy(reader.header),
+                            writer = laspy.open(tmp, mode="w", header=header,
                                                 do_compress=out.lower().endswith(".laz"))
-                        writer.write_points(pts[keep])
+                        kept = pts[keep]
+                        if moving:
+                            kept = moved_points(kept, writer.header, x[keep], y[keep])
+                        writer.write_points(kept)
                         n += int(keep.sum())
                         total += float(t[keep].sum())
                         lo_xy = np.minimum(lo_xy, (x[keep].min(), y[keep].min()))

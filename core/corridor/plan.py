@@ -8,6 +8,7 @@ the tiles that hold its points, so a segment's task reads nothing else.
 """
 import os
 from dataclasses import asdict, dataclass, field
+from functools import partial
 
 import laspy
 import numpy as np
@@ -46,19 +47,21 @@ class Plan:
                    doc["tile_ranges"], doc.get("track"))
 
 
-def plan_segments(pointclouds, segment_length, progress=NO_PROGRESS):
-    """The Plan of a drive given as LAS/LAZ tiles."""
+def plan_segments(pointclouds, segment_length, progress=NO_PROGRESS, reprojection=None):
+    """The Plan of a drive given as LAS/LAZ tiles; its track and axis are in the CRS
+    `reprojection` (core/reproject.py) takes the points to, else in the tiles' own."""
     if not segment_length > 0:
         raise InputError(f"segment length {segment_length!r} must be a positive number of "
                          "metres")
     timed = [_has_gps_time(p) for p in pointclouds]
+    chunks = partial(_chunks, pointclouds, reprojection)
     if all(timed):
-        return _by_time(pointclouds, segment_length, progress)
+        return _by_time(chunks, pointclouds, segment_length, progress)
     if any(timed):
         plain = [p for p, t in zip(pointclouds, timed) if not t]
         raise InputError(f"{plain[0]} has no GPS time but other tiles do; give tiles of one "
                          "point format (all with GPS time, or none)")
-    return _by_axis(pointclouds, segment_length, progress)
+    return _by_axis(chunks, pointclouds, segment_length, progress)
 
 
 def _has_gps_time(path):
@@ -70,8 +73,9 @@ def _has_gps_time(path):
             from None
 
 
-def _chunks(pointclouds, progress):
-    """(file, chunk) over all tiles, with progress by points read."""
+def _chunks(pointclouds, reprojection, progress):
+    """(file, chunk, x, y) over all tiles, x and y reprojected, with progress by points
+    read."""
     counts = []
     for p in pointclouds:
         with laspy.open(os.fspath(p)) as reader:
@@ -80,22 +84,24 @@ def _chunks(pointclouds, progress):
     for p in pointclouds:
         with laspy.open(os.fspath(p)) as reader:
             for pts in reader.chunk_iterator(CHUNK):
-                yield p, pts
+                x, y = (reprojection.xy(pts.x, pts.y) if reprojection else
+                        (np.asarray(pts.x), np.asarray(pts.y)))
+                yield p, pts, x, y
                 done += len(pts)
                 progress.step(done / total)
 
 
-def _by_time(pointclouds, segment_length, progress):
+def _by_time(chunks, pointclouds, segment_length, progress):
     bins, ranges = [], {}
-    for path, pts in _chunks(pointclouds, progress):
+    for path, pts, x, y in chunks(progress):
         t = np.asarray(pts.gps_time, float)
         if not len(t):
             continue
         _widen(ranges, path, t.min(), t.max())
         k = np.floor(t / TIME_BIN).astype(np.int64)
         keys, inv = np.unique(k, return_inverse=True)
-        bins.append((keys, np.bincount(inv, np.asarray(pts.x)), np.bincount(inv, np.asarray(pts.y)),
-                     np.bincount(inv, t), np.bincount(inv)))
+        bins.append((keys, np.bincount(inv, x), np.bincount(inv, y), np.bincount(inv, t),
+                     np.bincount(inv)))
     if not bins:
         raise InputError(f"the point clouds {', '.join(map(str, pointclouds))} hold no points")
     keys, means = _merge(bins)
@@ -127,11 +133,10 @@ def _cuts(driven, segment_length):
     return [total * k / n for k in range(1, n)]
 
 
-def _by_axis(pointclouds, segment_length, progress):
+def _by_axis(chunks, pointclouds, segment_length, progress):
     """No GPS time: the main axis of the points' footprint, cut into equal stretches."""
     moments = np.zeros(6)
-    for _, pts in _chunks(pointclouds, progress.sub(0.0, 0.5)):
-        x, y = np.asarray(pts.x), np.asarray(pts.y)
+    for _, _, x, y in chunks(progress.sub(0.0, 0.5)):
         moments += (len(x), x.sum(), y.sum(), (x * x).sum(), (x * y).sum(), (y * y).sum())
     if not moments[0]:
         raise InputError(f"the point clouds {', '.join(map(str, pointclouds))} hold no points")
@@ -140,8 +145,8 @@ def _by_axis(pointclouds, segment_length, progress):
     cov = np.array([[sxx / n - mx * mx, sxy / n - mx * my], [sxy / n - mx * my, syy / n - my * my]])
     axis = np.linalg.eigh(cov)[1][:, -1]
     ranges = {}
-    for path, pts in _chunks(pointclouds, progress.sub(0.5, 1.0)):
-        d = (np.asarray(pts.x) - mx) * axis[0] + (np.asarray(pts.y) - my) * axis[1]
+    for path, _, x, y in chunks(progress.sub(0.5, 1.0)):
+        d = (x - mx) * axis[0] + (y - my) * axis[1]
         if len(d):
             _widen(ranges, path, d.min(), d.max())
     lo = min(r[0] for r in ranges.values())

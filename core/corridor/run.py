@@ -19,6 +19,7 @@ from ..atomic import check_not_input, write_json
 from ..errors import InputError
 from ..pipeline import RegisterParams, _crs_name, ortho_grid   # the chain's own CRS rules
 from ..progress import NO_PROGRESS
+from ..reproject import to_ortho
 from .adjust import MAX_JUMP, build_corridor
 from .correction import write_corridor_json
 from .engine import run_tasks
@@ -56,6 +57,7 @@ def register_corridor(ortho, pointclouds, folder, params=None, progress=NO_PROGR
         raise InputError("no point cloud given; pass the drive's LAS/LAZ tiles")
     grid = ortho_grid(ortho)
     check_shift_settings(params.shift_cell, params.shift_buffer)
+    reprojection = to_ortho(pointclouds, grid.crs_wkt, params.register.crs)
     for name in FILES.values():
         check_not_input(os.path.join(folder, name), [os.fspath(ortho), *pointclouds])
     os.makedirs(folder, exist_ok=True)
@@ -66,10 +68,13 @@ def register_corridor(ortho, pointclouds, folder, params=None, progress=NO_PROGR
             os.remove(paths[key])
     start = time.perf_counter()
     manifest = _manifest_start(paths["manifest"], ortho, grid, pointclouds, params,
-                               progress.sub(0.0, 0.05))
+                               reprojection, progress.sub(0.0, 0.05))
     plan = Plan.from_dict(manifest["plan"])
     reg = {**asdict(params.register), "accept_doubtful": params.accept_doubtful}
-    specs = [segment_spec(s, plan, ortho, folder, reg, params.margin) for s in plan.segments]
+    if not reprojection.identity:    # the segments' points are then written in the ortho's CRS
+        reg["crs"] = None
+    specs = [segment_spec(s, plan, ortho, folder, reg, params.margin, reprojection)
+             for s in plan.segments]
     todo = [s for s in specs if not _finished(s["folder"])]
     manifest["skipped"] = len(specs) - len(todo)
 
@@ -97,7 +102,7 @@ def register_corridor(ortho, pointclouds, folder, params=None, progress=NO_PROGR
     return paths, manifest
 
 
-def _manifest_start(path, ortho, grid, pointclouds, params, progress):
+def _manifest_start(path, ortho, grid, pointclouds, params, reprojection, progress):
     """The manifest of this run: the previous one's plan and segments when nothing that
     shapes them changed, else a new plan. The ortho counts by its grid: GDAL keeps computed
     statistics inside a VRT, so its bytes change when it is only read."""
@@ -113,7 +118,7 @@ def _manifest_start(path, ortho, grid, pointclouds, params, progress):
             and old["plan"].get("track"):
         return old
     _forget_segments(os.path.dirname(path))
-    plan = plan_segments(pointclouds, params.segment_length, progress)
+    plan = plan_segments(pointclouds, params.segment_length, progress, reprojection)
     return {"inputs": inputs, "shape": shape, "plan": plan.to_dict(),
             "segments": {s.index: {"status": "pending", "finished": False}
                          for s in plan.segments}}

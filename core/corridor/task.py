@@ -13,6 +13,7 @@ import time
 from ..atomic import write_json
 from ..errors import Cancelled, SemregError
 from ..pipeline import RegisterParams, register
+from ..reproject import Reprojection
 from ..transform import read_transform_json
 from .correction import KEYS
 from .extract import cut_ortho, extract_points
@@ -21,12 +22,12 @@ from .plan import Segment
 RESULT = "segment.json"
 
 
-def segment_spec(segment, plan, ortho, folder, params, margin):
+def segment_spec(segment, plan, ortho, folder, params, margin, reprojection):
     """The task's input: everything it needs, JSON-plain."""
     return {"segment": segment.__dict__, "parameter": plan.parameter, "path": plan.path,
             "ortho": os.fspath(ortho),
             "folder": os.path.join(folder, f"segment_{segment.index:03d}"),
-            "params": params, "margin": margin}
+            "params": params, "margin": margin, "reprojection": reprojection.to_dict()}
 
 
 def run_segment(spec):
@@ -38,7 +39,8 @@ def run_segment(spec):
     laz, window = os.path.join(folder, "points.laz"), os.path.join(folder, "ortho_window.tif")
     result = {"index": segment.index, "lo": segment.lo, "hi": segment.hi, "folder": folder}
     try:
-        extract = extract_points(segment, spec["parameter"], spec["path"], laz)
+        extract = extract_points(segment, spec["parameter"], spec["path"], laz,
+                                 Reprojection.from_dict(spec["reprojection"]))
         result.update(points=extract.points, bounds=extract.bounds, centre=extract.centre)
         cut_ortho(spec["ortho"], extract.bounds, spec["margin"], window)
         result.update(_register(window, laz, os.path.join(folder, "run"), spec["params"]))

@@ -64,10 +64,11 @@ def scan_file(path):
     mins, maxs = header.mins, header.maxs
     return LasInfo(path, int(header.point_count),
                    (float(mins[0]), float(mins[1]), float(maxs[0]), float(maxs[1])),
-                   _header_crs(path, header))
+                   header_crs(path, header))
 
 
-def _header_crs(path, header):
+def header_crs(path, header):
+    """The horizontal WKT of a LAS header's CRS; '' when it carries none."""
     try:
         crs = header.parse_crs()  # WKT VLR first, then GeoTIFF keys
     except Exception as exc:  # pyproj refuses a malformed WKT or GeoKey set in many ways

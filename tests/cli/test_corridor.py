@@ -37,6 +37,23 @@ def run(qgis_process, drive, tmp_path_factory):
     return folder, doc["results"], err
 
 
+def _reprojected(tile, folder, epsg):
+    """A copy of a LAS/LAZ tile in EPSG:`epsg` (pyproj, independent of the plugin's PROJ
+    calls), every other attribute as it was."""
+    import pyproj
+
+    las = laspy.read(str(tile))
+    to = pyproj.Transformer.from_crs(las.header.parse_crs(), pyproj.CRS.from_epsg(epsg),
+                                     always_xy=True)
+    x, y = to.transform(np.asarray(las.x), np.asarray(las.y))
+    las.change_scaling(offsets=[np.floor(x.min()), np.floor(y.min()), las.header.offsets[2]])
+    las.x, las.y = x, y
+    las.header.add_crs(pyproj.CRS.from_epsg(epsg))
+    out = folder / tile.split("/")[-1]
+    las.write(str(out))
+    return str(out)
+
+
 def _corridor(path):
     from semantic_registration.core.corridor.correction import read_corridor_json
 
@@ -168,3 +185,49 @@ def test_no_step_at_segment_joins(run, drive):
                     a["c"] * x + a["d"] * y + a["f"] - (b["c"] * x + b["d"] * y + b["f"]))
     # applying them piece by piece would leave steps (two affines agree only along a line)
     assert np.median(step) > 0.001
+
+
+@pytest.fixture(scope="module")
+def utm_run(qgis_process, drive, tmp_path_factory):
+    """The same drive delivered in UTM zone 51N (EPSG:32651) against the ortho's TWD97 / TM2
+    (EPSG:3826): another projection, about 0.8° of grid rotation and 300 ppm of scale."""
+    tiles = tmp_path_factory.mktemp("utm_tiles")
+    utm = {**drive, "laz": [_reprojected(t, tiles, 32651) for t in drive["laz"]]}
+    folder = tmp_path_factory.mktemp("corridor_utm")
+    code, doc, _, err = _register(qgis_process, utm, folder, "WRITE_REGISTERED=true")
+    assert code == 0, err
+    return utm, folder, doc["results"]
+
+
+def test_a_drive_in_another_crs_registers_as_well(utm_run, run, drive):
+    from semantic_registration.core.synthetic.corridor_eval import corridor_errors
+
+    _, folder, results = utm_run
+    doc = json.loads((folder / "corridor.json").read_text())
+    assert doc["crs"] == "EPSG:3826"            # the correction is in the ortho's CRS
+    assert results["N_TRUSTED"] == run[1]["N_TRUSTED"]
+    truth = _corridor(drive["truth"])
+    # the correction applies to points in the ortho's CRS: the drive's own (TM2) tiles
+    same = corridor_errors(drive["laz"], truth, _corridor(run[1]["CORRIDOR"]))
+    other = corridor_errors(drive["laz"], truth, _corridor(results["CORRIDOR"]))
+    assert other["rms_after"] < 0.1 * other["rms_before"]
+    assert other["rms_after"] < same["rms_after"] + 0.01
+    # the drive's track, and so the shift field, lie on the ortho in its CRS
+    from osgeo import gdal
+
+    track, g = _corridor(results["CORRIDOR"]).track, gdal.Info(drive["vrt"], format="json")
+    (x0, y0), (x1, y1) = g["cornerCoordinates"]["lowerLeft"], g["cornerCoordinates"]["upperRight"]
+    assert ((track[:, 1] > x0) & (track[:, 1] < x1) & (track[:, 2] > y0)
+            & (track[:, 2] < y1)).all()
+
+
+def test_applying_it_writes_the_ortho_crs(utm_run, drive):
+    utm, _, results = utm_run
+    corridor = _corridor(results["CORRIDOR"])
+    for original, registered in zip(drive["laz"], results["REGISTERED"]):
+        out, src = laspy.read(registered), laspy.read(original)
+        assert out.header.parse_crs().to_epsg() == 3826
+        assert np.array_equal(out.gps_time, src.gps_time)
+        x, y = corridor.apply(src.x, src.y, src.gps_time)
+        # PROJ there and back, and a millimetre of storage in each file
+        assert np.hypot(out.x - x, out.y - y).max() < 0.002

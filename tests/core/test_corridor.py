@@ -241,3 +241,96 @@ def test_a_cloud_without_gps_time_is_refused_by_name(tmp_path):
     with pytest.raises(InputError, match="plain.las has no GPS time"):
         apply_corridor_to_las(src, str(tmp_path / "out.las"), _corridor()[0])
     assert not (tmp_path / "out.las").exists()
+
+
+def _utm_tile(path, t):
+    """A drive along x in TWD97 / TM2 (the corridor's CRS), stored in UTM 51N, the CRS in the
+    file; returns (path, its x and y in TM2)."""
+    import pyproj
+
+    x, y = X0 + 10.0 * t, Y0 + 3.0 * np.cos(t)
+    ux, uy = pyproj.Transformer.from_crs(3826, 32651, always_xy=True).transform(x, y)
+    header = laspy.LasHeader(point_format=6, version="1.4")
+    header.scales, header.offsets = [0.001] * 3, [np.floor(ux.min()), np.floor(uy.min()), 0.0]
+    header.add_crs(pyproj.CRS.from_epsg(32651))
+    las = laspy.LasData(header)
+    las.x, las.y, las.z, las.gps_time = ux, uy, np.zeros_like(ux), t
+    las.intensity = np.full(len(t), 100)
+    las.write(str(path))
+    return str(path), x, y
+
+
+def test_points_in_another_crs_are_moved_into_the_orthos(tmp_path):
+    from semantic_registration.core.raster_io import crs_wkt
+    from semantic_registration.core.reproject import Reprojection
+
+    t = np.linspace(0.0, 12.0, 1201)
+    src, x, y = _utm_tile(tmp_path / "utm.laz", t)
+    las = laspy.read(src)
+    moved = Reprojection(las.header.parse_crs().to_wkt(), crs_wkt("EPSG:3826"),
+                         (las.x.min(), las.y.min(), las.x.max(), las.y.max()))
+    assert not moved.identity
+    mx, my = moved.xy(las.x, las.y)
+    assert np.hypot(mx - x, my - y).max() < 0.002     # the file's millimetre, PROJ's nothing
+    box = moved.bounds((las.x.min(), las.y.min(), las.x.max(), las.y.max()))
+    assert box[0] <= x.min() and box[2] >= x.max() and box[1] <= y.min() and box[3] >= y.max()
+    same = Reprojection(crs_wkt("EPSG:3826"), crs_wkt("+proj=tmerc +lat_0=0 +lon_0=121 "
+                                                      "+k=0.9999 +x_0=250000 +y_0=0 "
+                                                      "+ellps=GRS80 +units=m"), box)
+    assert same.identity          # one CRS spelled two ways: nothing is transformed
+
+
+def test_a_segment_of_a_drive_in_another_crs_is_extracted_in_the_orthos(tmp_path):
+    from semantic_registration.core.corridor.extract import extract_points
+    from semantic_registration.core.corridor.plan import Segment
+    from semantic_registration.core.raster_io import crs_wkt
+    from semantic_registration.core.reproject import to_ortho
+
+    t = np.linspace(0.0, 12.0, 1201)
+    src, x, y = _utm_tile(tmp_path / "utm.laz", t)
+    moved = to_ortho([src], crs_wkt("EPSG:3826"))
+    plan = plan_segments([src], 40.0, reprojection=moved)
+    track = np.array(plan.track)
+    assert np.abs(track[:, 1] - np.interp(track[:, 0], t, x)).max() < 0.01   # in TM2
+    out = str(tmp_path / "seg.laz")
+    extract = extract_points(Segment(0, 2.0, 6.0, [src]), "gps_time", None, out, moved)
+    seg = laspy.read(out)
+    keep = (t >= 2.0) & (t < 6.0)
+    assert extract.points == keep.sum() == len(seg.points)
+    assert seg.header.parse_crs().to_epsg() == 3826
+    assert np.hypot(seg.x - x[keep], seg.y - y[keep]).max() < 0.002
+    assert np.array_equal(seg.gps_time, t[keep]) and (seg.intensity == 100).all()
+    assert extract.bounds[0] == pytest.approx(x[keep].min(), abs=0.002)
+
+
+def test_a_correction_applied_to_a_file_in_another_crs_writes_the_orthos(tmp_path):
+    from semantic_registration.core.apply_corridor import apply_corridor_to_las
+
+    corridor, _ = _corridor()
+    t = np.linspace(0.0, 12.0, 1201)
+    src, x, y = _utm_tile(tmp_path / "utm.laz", t)
+    apply_corridor_to_las(src, str(tmp_path / "out.laz"), corridor, chunk_size=500)
+    out = laspy.read(str(tmp_path / "out.laz"))
+    assert out.header.parse_crs().to_epsg() == 3826
+    ex, ey = corridor.apply(x, y, t)
+    assert np.hypot(out.x - ex, out.y - ey).max() < 0.002
+
+
+def test_a_drive_without_crs_is_refused_before_any_segment(tmp_path):
+    from osgeo import gdal, osr
+
+    from semantic_registration.core.corridor.run import register_corridor
+    from semantic_registration.core.errors import CrsError
+
+    ortho = str(tmp_path / "ortho.tif")
+    ds = gdal.GetDriverByName("GTiff").Create(ortho, 100, 100, 3)
+    ds.SetGeoTransform((X0 - 10, 0.5, 0, Y0 + 40, 0, -0.5))
+    srs = osr.SpatialReference()
+    srs.ImportFromEPSG(3826)
+    ds.SetProjection(srs.ExportToWkt())
+    ds = None
+    t = np.linspace(0.0, 3.0, 301)
+    tile = _tile(tmp_path / "bare.laz", X0 + 10.0 * t, Y0 + np.zeros_like(t), t)
+    with pytest.raises(CrsError, match="bare.laz has no CRS"):
+        register_corridor(ortho, [tile], str(tmp_path / "run"))
+    assert not list((tmp_path / "run").glob("segment_*"))
