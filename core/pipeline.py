@@ -5,11 +5,19 @@ or redone stage by stage. The run manifest records inputs, parameters, versions,
 and timings per stage. Before the transform is written it is verified against all the
 markings of the overlap (core/verify.py): a `failed` verdict, or a `doubtful` one unless the
 user accepts it, ends the run with the reasons and leaves no transform.json.
+
+Work follows the point cloud's footprint: every stage reads only the ortho window the point
+clouds can lie on (their bounds turned and shifted as far as the prior allows), so a drive in
+a city mosaic costs what the drive costs, not what the mosaic does.
 """
+import math
 import os
 import platform
+import tempfile
 import time
 from dataclasses import asdict, dataclass
+
+from osgeo import gdal
 
 from .apply import apply_to_las, registered_name
 from .assess import run_assessment
@@ -18,12 +26,14 @@ from .controlpoints import ControlPoint
 from .errors import CrsError, InputError, RefusedError
 from .estimate import estimate_outputs, fit_transform
 from .filter import POOR_ANCHORS, filter_matches, require_matches
-from .match.overlap import align_overlap
+from .match.overlap import align_overlap, search_box
 from .match.refine import refine_fit, rival_refiner
 from .match.stage import match_features
 from .matches import write_matches
 from .progress import NO_PROGRESS
 from .raster_io import raster_grid
+from .rasterize.extent import data_bounds
+from .rasterize.lasio import scan
 from .rasterize.stage import rasterize_pointcloud
 from .segment.stage import segment_markings
 from .verify import require_accepted, verify
@@ -37,6 +47,7 @@ FILES = {"intensity": "intensity.tif", "ortho_semantic": "ortho_semantic.tif",
          "report_csv": "report.csv", "assess_residuals": "control_residuals.gpkg",
          "verification": "verification.json", "manifest": "run_manifest.json"}
 MIN_MATCHES = 6
+WINDOW_PAD = 2.0    # metres of ortho beyond where the points can lie: the segmentation's context
 
 
 @dataclass
@@ -73,7 +84,9 @@ def register(ortho, pointclouds, folder, params=None, progress=NO_PROGRESS):
         raise InputError("no point cloud given; pass one or more LAS/LAZ files")
     grid = ortho_grid(ortho)
     _make_folder(folder)
-    return _register(ortho, grid, pointclouds, folder, params, progress)
+    with tempfile.TemporaryDirectory(prefix="semreg-window-") as scratch:
+        window = ortho_window(ortho, grid, pointclouds, params, scratch)
+        return _register(ortho, window, grid, pointclouds, folder, params, progress)
 
 
 def ortho_grid(ortho):
@@ -86,14 +99,33 @@ def ortho_grid(ortho):
     return grid
 
 
-def _register(ortho, ortho_grid, pointclouds, folder, params, progress):
+def ortho_window(ortho, grid, pointclouds, params, scratch):
+    """The ortho as the stages read it: a VRT (in `scratch`) of only the pixels the point
+    clouds can lie on — their header bounds turned by up to MAX_ROTATION and shifted by up to
+    MAX_OFFSET, plus WINDOW_PAD — or the ortho itself when that is all of it or none of it
+    (the rasterize stage then says what is wrong: no overlap, another CRS)."""
+    xmin, ymin, xmax, ymax = data_bounds(scan(pointclouds))
+    half = ((xmax - xmin) / 2, (ymax - ymin) / 2)
+    box = search_box(((xmin + xmax) / 2, (ymin + ymax) / 2), half, math.hypot(*half),
+                     params.max_rotation, params.max_offset + WINDOW_PAD)
+    window = grid.pixel_window(box)
+    if window is None or window == (0, 0, grid.width, grid.height):
+        return os.fspath(ortho)
+    out = os.path.join(scratch, "ortho_window.vrt")
+    gdal.Translate(out, os.path.abspath(ortho), format="VRT", srcWin=list(window))
+    return out
+
+
+def _register(ortho, window, ortho_grid, pointclouds, folder, params, progress):
     paths = {k: os.path.join(folder, v) for k, v in FILES.items()}
     for out in paths.values():
         check_not_input(out, [ortho, *pointclouds])
     _remove(paths["transform"], paths["verification"], paths["manifest"])   # none stale
     run = _Run(progress)
+    run.summaries["ortho_window"] = _window_summary(window, ortho_grid)
     try:
-        return _stages(ortho, ortho_grid, pointclouds, folder, params, paths, run, progress)
+        return _stages(ortho, window, ortho_grid, pointclouds, folder, params, paths, run,
+                       progress)
     except RefusedError as exc:
         # a refused run says why in its manifest too, beside what it produced
         write_json(paths["manifest"], {**_manifest_head(ortho, pointclouds, params, run),
@@ -101,14 +133,23 @@ def _register(ortho, ortho_grid, pointclouds, folder, params, progress):
         raise
 
 
-def _stages(ortho, ortho_grid, pointclouds, folder, params, paths, run, progress):
+def _window_summary(window, grid):
+    """Which pixels of the ortho the run read: (col0, row0, cols, rows) of the whole."""
+    g = raster_grid(window)
+    col, row = grid.to_pixel(g.x0, g.y0)
+    return {"pixels": [int(round(float(col))), int(round(float(row))), g.width, g.height],
+            "of": [grid.width, grid.height], "bounds": list(g.bounds)}
+
+
+def _stages(ortho, window, ortho_grid, pointclouds, folder, params, paths, run, progress):
+    """Every stage on the ortho `window` (the stages' reference); `ortho` names the input."""
     cell = params.cell_size or ortho_grid.dx
     threshold = params.ransac_threshold or 5 * cell
     run.stage("rasterize", 0.33, lambda p: rasterize_pointcloud(
-        pointclouds, paths["intensity"], reference=ortho, cell_size=params.cell_size,
+        pointclouds, paths["intensity"], reference=window, cell_size=params.cell_size,
         crs=params.crs, ground=params.ground, progress=p))
     run.stage("segment_ortho", 0.12, lambda p: segment_markings(
-        ortho, paths["ortho_semantic"], paths["ortho_markings"], method=params.segmentation,
+        window, paths["ortho_semantic"], paths["ortho_markings"], method=params.segmentation,
         sensor="ortho", model=params.ortho_model, class_map=params.class_map, progress=p))
     run.stage("segment_intensity", 0.08, lambda p: segment_markings(
         paths["intensity"], paths["intensity_semantic"], paths["intensity_markings"],
@@ -116,7 +157,7 @@ def _stages(ortho, ortho_grid, pointclouds, folder, params, paths, run, progress
         class_map=params.class_map, progress=p))
     alignment = run.stage("align", 0.07, lambda p: _align(paths, params, cell, run, p))
     matches, match_summary = run.stage("match", 0.3, lambda p: match_features(
-        ortho, paths["intensity"], reference_semantic=paths["ortho_semantic"],
+        window, paths["intensity"], reference_semantic=paths["ortho_semantic"],
         target_semantic=paths["intensity_semantic"], method=params.method,
         match_on=params.match_on, cell_size=cell, window=params.window,
         max_offset=params.max_offset, max_rotation=params.max_rotation,

@@ -60,6 +60,18 @@ class Grid:
         """Map coordinates of fractional pixel positions (corner convention)."""
         return self.x0 + np.asarray(col) * self.dx, self.y0 - np.asarray(row) * self.dy
 
+    def pixel_window(self, bounds):
+        """(col0, row0, cols, rows) of the pixels covering map `bounds`, clipped to the
+        grid; None when they miss it."""
+        xmin, ymin, xmax, ymax = bounds
+        col0 = max(0, math.floor((xmin - self.x0) / self.dx))
+        col1 = min(self.width, math.ceil((xmax - self.x0) / self.dx))
+        row0 = max(0, math.floor((self.y0 - ymax) / self.dy))
+        row1 = min(self.height, math.ceil((self.y0 - ymin) / self.dy))
+        if col1 <= col0 or row1 <= row0:
+            return None
+        return (col0, row0, col1 - col0, row1 - row0)
+
     def window(self, col0, row0, cols, rows):
         """The sub-grid of a pixel window."""
         x, y = self.to_map(col0, row0)

@@ -60,7 +60,9 @@ class RegisterAlgorithm(SemregAlgorithm):
         d = RegisterParams()
         p = self.addHelpedParameter
         p(QgsProcessingParameterRasterLayer("ORTHO", self.tr("Orthophoto (reference)")),
-          "The UAV orthophoto the point cloud is registered to.")
+          "The UAV orthophoto the point cloud is registered to (a GeoTIFF or a VRT of a "
+          "mosaic): only the window the point cloud can lie on under the offset and rotation "
+          "limits is read.")
         p(QgsProcessingParameterMultipleLayers("POINTCLOUDS", self.tr("Point clouds (LAS/LAZ)"),
                                                QgsProcessing.SourceType.TypeFile),
           "One or more LAS/LAZ files of the drive, in the ortho's CRS.")

@@ -10,7 +10,7 @@ from osgeo import gdal
 
 from ..atomic import atomic_path
 from ..errors import InputError
-from ..raster_io import GTIFF_OPTIONS
+from ..raster_io import GTIFF_OPTIONS, raster_grid
 from ..reproject import moved_points
 from .correction import distance_along
 
@@ -69,16 +69,12 @@ def extract_points(segment, parameter, path, out, reprojection=None):
 def cut_ortho(ortho, bounds, margin, out):
     """The ortho's pixels over `bounds` grown by `margin`, on the ortho's own grid."""
     ds = gdal.Open(os.fspath(ortho))
-    g = ds.GetGeoTransform()
     xmin, ymin, xmax, ymax = bounds
-    col0 = max(0, int(np.floor((xmin - margin - g[0]) / g[1])))
-    col1 = min(ds.RasterXSize, int(np.ceil((xmax + margin - g[0]) / g[1])))
-    row0 = max(0, int(np.floor((ymax + margin - g[3]) / g[5])))
-    row1 = min(ds.RasterYSize, int(np.ceil((ymin - margin - g[3]) / g[5])))
-    if col1 <= col0 or row1 <= row0:
+    window = raster_grid(ds).pixel_window((xmin - margin, ymin - margin, xmax + margin,
+                                           ymax + margin))
+    if window is None:
         raise InputError(f"the ortho {ortho} does not cover the segment's points "
                          f"({xmin:.1f}, {ymin:.1f} – {xmax:.1f}, {ymax:.1f})")
     with atomic_path(out) as tmp:
-        gdal.Translate(tmp, ds, srcWin=[col0, row0, col1 - col0, row1 - row0],
-                       creationOptions=GTIFF_OPTIONS)
+        gdal.Translate(tmp, ds, srcWin=list(window), creationOptions=GTIFF_OPTIONS)
     ds = None

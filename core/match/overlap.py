@@ -104,6 +104,18 @@ def align_overlap(reference_semantic, target_semantic, coverage=None, *, max_off
     return Alignment(search, best, alternative, candidates)
 
 
+def search_box(centre, half, radius, max_rotation, margin):
+    """Where data of half-sizes `half` (x, y) about `centre` can lie on the reference: its
+    bounding box turned by up to `max_rotation` degrees (never past the data's `radius`),
+    grown by `margin` (the offset the prior allows, and more)."""
+    turn = math.radians(min(max_rotation, 90.0))
+    half_w, half_h = half
+    ext_x = max(half_w, min(radius, half_w * math.cos(turn) + half_h * math.sin(turn)))
+    ext_y = max(half_h, min(radius, half_h * math.cos(turn) + half_w * math.sin(turn)))
+    return (centre[0] - ext_x - margin, centre[1] - ext_y - margin,
+            centre[0] + ext_x + margin, centre[1] + ext_y + margin)
+
+
 class OverlapSearch:
     """The semantic rasters of both sensors, prepared once; `run` searches, `score` rates
     any transform at the fine level (the verification uses it)."""
@@ -138,14 +150,8 @@ class OverlapSearch:
         x, y = self._data_points(cell)
         centre = ((x.min() + x.max()) / 2, (y.min() + y.max()) / 2)
         radius = float(np.max(np.hypot(x - centre[0], y - centre[1])))
-        turn = math.radians(min(self.max_rotation, 90.0))
-        half_w, half_h = (x.max() - x.min()) / 2, (y.max() - y.min()) / 2
-        margin = self.max_offset + 4 * cell
-        # the data's bounding box turned by up to `turn`, and never past the data's radius
-        ext_x = max(half_w, min(radius, half_w * math.cos(turn) + half_h * math.sin(turn)))
-        ext_y = max(half_h, min(radius, half_h * math.cos(turn) + half_w * math.sin(turn)))
-        box = (centre[0] - ext_x - margin, centre[1] - ext_y - margin,
-               centre[0] + ext_x + margin, centre[1] + ext_y + margin)
+        half = ((x.max() - x.min()) / 2, (y.max() - y.min()) / 2)
+        box = search_box(centre, half, radius, self.max_rotation, self.max_offset + 4 * cell)
         return box, centre, radius + 2 * cell
 
     def _data_points(self, cell):

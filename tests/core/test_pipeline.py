@@ -3,13 +3,14 @@ import json
 import shutil
 from pathlib import Path
 
+import laspy
 import numpy as np
 import pytest
 from osgeo import gdal
 
 from semantic_registration.core.controlpoints import read_gpkg
 from semantic_registration.core.errors import CrsError, InputError, OverlapError, RefusedError
-from semantic_registration.core.pipeline import FILES, RegisterParams, register
+from semantic_registration.core.pipeline import FILES, WINDOW_PAD, RegisterParams, register
 from semantic_registration.core.synthetic.evaluate import run_errors
 from semantic_registration.core.synthetic.scene import SceneParams, generate_scene
 
@@ -56,6 +57,44 @@ def test_semantic_rasters_share_the_ortho_grid(run, test_scene):
     ortho = gdal.Open(test_scene["ortho"]).GetGeoTransform()
     sem = gdal.Open(paths["ortho_semantic"])
     assert sem.GetGeoTransform() == ortho and sem.GetRasterBand(1).DataType == gdal.GDT_Byte
+
+
+def test_a_small_cloud_in_a_large_ortho_reads_only_the_window_around_it(test_scene, tmp_path):
+    """The scene's ortho padded to 200 × 200 m (16 times its area): every stage works on the
+    window the point cloud can lie on."""
+    ds = gdal.Open(test_scene["ortho"])
+    g = ds.GetGeoTransform()
+    cx, cy = g[0] + g[1] * ds.RasterXSize / 2, g[3] + g[5] * ds.RasterYSize / 2
+    big = str(tmp_path / "big.tif")
+    gdal.Translate(big, ds, projWin=[cx - 100, cy + 100, cx + 100, cy - 100],
+                   creationOptions=["TILED=YES", "COMPRESS=DEFLATE"])
+    params = RegisterParams()
+    paths, manifest = register(big, [test_scene["pointcloud"]], str(tmp_path / "run"), params)
+    # the footprint (header bounds) and all the prior allows about its centre: any turn keeps
+    # it within its circumscribed radius, plus the offset, the pad and a cell
+    size = gdal.Info(big, format="json")["size"]
+    with laspy.open(test_scene["pointcloud"]) as reader:
+        (x0, y0), (x1, y1) = reader.header.mins[:2], reader.header.maxs[:2]
+    reach = np.hypot(x1 - x0, y1 - y0) / 2 + params.max_offset + WINDOW_PAD + g[1]
+    mx, my = (x0 + x1) / 2, (y0 + y1) / 2
+    for key in ("ortho_semantic", "intensity"):
+        sem = gdal.Open(paths[key])
+        sg = sem.GetGeoTransform()
+        left, top = sg[0], sg[3]
+        right, bottom = left + sg[1] * sem.RasterXSize, top + sg[5] * sem.RasterYSize
+        assert mx - reach <= left and right <= mx + reach, key
+        assert my - reach <= bottom and top <= my + reach, key
+        # on the ortho's own pixel grid
+        col = (left - g[0]) / g[1]
+        assert col == pytest.approx(round(col), abs=1e-6)
+    sem = gdal.Open(paths["ortho_semantic"])
+    assert sem.RasterXSize * sem.RasterYSize < 0.2 * size[0] * size[1]
+    window = manifest["stages"]["ortho_window"]
+    assert window["of"] == size and window["pixels"][2:] == [sem.RasterXSize, sem.RasterYSize]
+    # as accurate as the unpadded run (test_the_registration_is_accurate)
+    errors = run_errors(Path(test_scene["ortho"]).parent, Path(paths["transform"]).parent)
+    assert errors["transform_max"] < 0.08 and manifest["verification"]["verdict"] == "ok"
+    assert not list((tmp_path / "run").glob("*.vrt"))     # the window was scratch
 
 
 def test_output_folder_holding_an_input_name_is_refused(test_scene, tmp_path):
