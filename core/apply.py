@@ -1,7 +1,9 @@
 """Stage 7: apply a transform to point clouds, rasters and vector layers (registered copies).
 
 Inputs are never written over. Point clouds stream chunk by chunk and keep every attribute,
-VLR and EVLR; only x, y change (z is left as is: the transform is planimetric).
+VLR and EVLR; only x, y change (z is left as is: the transform is planimetric). Given the
+transform's CRS, a point cloud in another one is moved into it first
+(core/rasterize/reproject.py) and written in it.
 """
 import copy
 import os
@@ -15,6 +17,7 @@ from shapely.affinity import affine_transform
 from .atomic import atomic_path, check_not_input
 from .errors import InputError
 from .progress import NO_PROGRESS
+from .rasterize.reproject import into_crs, moved_points
 
 gdal.UseExceptions()
 ogr.UseExceptions()
@@ -28,9 +31,14 @@ def open_las(src):
         raise InputError(f"point cloud {src} cannot be read ({exc})") from None
 
 
-def apply_to_las(src, dst, transform, chunk_size=1_000_000, progress=NO_PROGRESS):
-    """Write a registered copy of a LAS/LAZ file; returns the number of points written."""
+def apply_to_las(src, dst, transform, chunk_size=1_000_000, progress=NO_PROGRESS, crs=None):
+    """Write a registered copy of a LAS/LAZ file; returns the number of points written.
+    `crs`: the transform's; a file in another CRS is moved into it, then transformed."""
     check_not_input(dst, [src])
+    with open_las(src) as reader:
+        reprojection = into_crs(src, reader.header, crs) if crs else None
+    if reprojection is not None and not reprojection.identity:
+        return _apply_reprojected(src, dst, transform, reprojection, chunk_size, progress)
     with open_las(src) as reader, atomic_path(dst) as tmp:
         header = copy.deepcopy(reader.header)
         ox, oy = transform.apply(header.offsets[0], header.offsets[1])
@@ -43,6 +51,21 @@ def apply_to_las(src, dst, transform, chunk_size=1_000_000, progress=NO_PROGRESS
                 points.change_scaling(scales=header.scales, offsets=header.offsets)
                 points.x, points.y = x, y
                 writer.write_points(points)
+                done += len(points)
+                progress.step(done / total)
+    return done
+
+
+def _apply_reprojected(src, dst, transform, reprojection, chunk_size, progress):
+    """apply_to_las for a file in another CRS than the transform's: written in the
+    transform's CRS, with offsets and scales of its own."""
+    with open_las(src) as reader, atomic_path(dst) as tmp:
+        total, done = max(reader.header.point_count, 1), 0
+        with laspy.open(tmp, mode="w", header=reprojection.header_for(reader.header),
+                        do_compress=str(dst).lower().endswith(".laz")) as writer:
+            for points in reader.chunk_iterator(chunk_size):
+                x, y = transform.apply(*reprojection.xy(points.x, points.y))
+                writer.write_points(moved_points(points, writer.header, x, y))
                 done += len(points)
                 progress.step(done / total)
     return done
@@ -104,8 +127,10 @@ def registered_name(path, folder, suffix):
     return os.path.join(folder, base + suffix + ext)
 
 
-def apply_to_files(paths, transform, folder, suffix="_registered", progress=NO_PROGRESS):
-    """Registered copies of point clouds, rasters and vector files (by extension)."""
+def apply_to_files(paths, transform, folder, suffix="_registered", progress=NO_PROGRESS,
+                   crs=None):
+    """Registered copies of point clouds, rasters and vector files (by extension); `crs` is
+    the transform's (point clouds in another CRS are moved into it)."""
     os.makedirs(folder, exist_ok=True)
     outputs = []
     for i, path in enumerate(paths):
@@ -113,8 +138,8 @@ def apply_to_files(paths, transform, folder, suffix="_registered", progress=NO_P
         check_not_input(out, paths)
         ext = os.path.splitext(path)[1].lower()
         if ext in POINT_CLOUD_EXT:
-            apply_to_las(path, out, transform, progress=progress.sub(i / len(paths),
-                                                                   (i + 1) / len(paths)))
+            apply_to_las(path, out, transform, crs=crs,
+                         progress=progress.sub(i / len(paths), (i + 1) / len(paths)))
         elif ext in RASTER_EXT:
             apply_to_raster(path, out, transform)
         elif ext in VECTOR_EXT:

@@ -7,8 +7,8 @@ never written over. Only point clouds carry a time per point: rasters and vector
 refused with the reason.
 
 The correction is in the ortho's CRS. A file in another CRS has its points moved into that
-CRS first (core/reproject.py), then corrected, and is written in the correction's CRS; a file
-that names no CRS is taken to be in it already.
+CRS first (core/rasterize/reproject.py), then corrected, and is written in the correction's
+CRS; a file that names no CRS is taken to be in it already.
 """
 import os
 
@@ -18,9 +18,7 @@ from .apply import POINT_CLOUD_EXT, open_las, registered_name
 from .atomic import atomic_path, check_not_input
 from .errors import InputError
 from .progress import NO_PROGRESS
-from .rasterize.lasio import header_crs
-from .raster_io import crs_wkt
-from .reproject import Reprojection, moved_points
+from .rasterize.reproject import into_crs, moved_points
 
 
 def apply_corridor_to_las(src, dst, corridor, chunk_size=1_000_000, progress=NO_PROGRESS):
@@ -32,7 +30,7 @@ def apply_corridor_to_las(src, dst, corridor, chunk_size=1_000_000, progress=NO_
             raise InputError(f"point cloud {src} has no GPS time, and the corridor correction "
                              "varies with GPS time; give the drive's own tiles (point formats "
                              "1, 3, 5–10 carry it)")
-        reprojection = _into_correction_crs(src, reader.header, corridor)
+        reprojection = into_crs(src, reader.header, corridor.crs)
         total, done = max(reader.header.point_count, 1), 0
         with laspy.open(tmp, mode="w", header=reprojection.header_for(reader.header),
                         do_compress=str(dst).lower().endswith(".laz")) as writer:
@@ -49,13 +47,6 @@ def apply_corridor_to_las(src, dst, corridor, chunk_size=1_000_000, progress=NO_
                 done += len(points)
                 progress.step(done / total)
     return done
-
-
-def _into_correction_crs(src, header, corridor):
-    """From the file's CRS to the correction's; nothing to do when the file names none."""
-    target = crs_wkt(corridor.crs)
-    box = (header.mins[0], header.mins[1], header.maxs[0], header.maxs[1])
-    return Reprojection(header_crs(src, header) or target, target, box)
 
 
 def apply_corridor_to_files(paths, corridor, folder, suffix="_registered", progress=NO_PROGRESS):

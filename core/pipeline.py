@@ -8,7 +8,10 @@ user accepts it, ends the run with the reasons and leaves no transform.json.
 
 Work follows the point cloud's footprint: every stage reads only the ortho window the point
 clouds can lie on (their bounds turned and shifted as far as the prior allows), so a drive in
-a city mosaic costs what the drive costs, not what the mosaic does.
+a city mosaic costs what the drive costs, not what the mosaic does. Point clouds in another
+CRS than the ortho are moved into the ortho's with PROJ as they are read
+(core/rasterize/reproject.py): the transform maps their coordinates in the ortho's CRS, and
+the registered copies are written in it.
 """
 import math
 import os
@@ -32,9 +35,8 @@ from .match.stage import match_features
 from .matches import write_matches
 from .progress import NO_PROGRESS
 from .raster_io import raster_grid
-from .rasterize.extent import data_bounds
-from .rasterize.lasio import scan
 from .rasterize.stage import rasterize_pointcloud
+from .rasterize.reproject import to_ortho
 from .segment.stage import segment_markings
 from .verify import require_accepted, verify
 
@@ -83,10 +85,13 @@ def register(ortho, pointclouds, folder, params=None, progress=NO_PROGRESS):
     if not pointclouds:
         raise InputError("no point cloud given; pass one or more LAS/LAZ files")
     grid = ortho_grid(ortho)
+    reprojection = to_ortho(pointclouds, grid.crs_wkt, params.crs)
     _make_folder(folder)
     with tempfile.TemporaryDirectory(prefix="semreg-window-") as scratch:
-        window = ortho_window(ortho, grid, pointclouds, params, scratch)
-        return _register(ortho, window, grid, pointclouds, folder, params, progress)
+        window = ortho_window(ortho, grid, reprojection.bounds(reprojection.source_bounds),
+                              params, scratch)
+        return _register(ortho, window, grid, pointclouds, folder, params, progress,
+                         _crs_name(reprojection.source_wkt))
 
 
 def ortho_grid(ortho):
@@ -99,12 +104,12 @@ def ortho_grid(ortho):
     return grid
 
 
-def ortho_window(ortho, grid, pointclouds, params, scratch):
+def ortho_window(ortho, grid, footprint, params, scratch):
     """The ortho as the stages read it: a VRT (in `scratch`) of only the pixels the point
-    clouds can lie on — their header bounds turned by up to MAX_ROTATION and shifted by up to
-    MAX_OFFSET, plus WINDOW_PAD — or the ortho itself when that is all of it or none of it
-    (the rasterize stage then says what is wrong: no overlap, another CRS)."""
-    xmin, ymin, xmax, ymax = data_bounds(scan(pointclouds))
+    clouds can lie on — their `footprint` (header bounds, in the ortho's CRS) turned by up to
+    MAX_ROTATION and shifted by up to MAX_OFFSET, plus WINDOW_PAD — or the ortho itself when
+    that is all of it or none of it (the rasterize stage then says there is no overlap)."""
+    xmin, ymin, xmax, ymax = footprint
     half = ((xmax - xmin) / 2, (ymax - ymin) / 2)
     box = search_box(((xmin + xmax) / 2, (ymin + ymax) / 2), half, math.hypot(*half),
                      params.max_rotation, params.max_offset + WINDOW_PAD)
@@ -116,13 +121,15 @@ def ortho_window(ortho, grid, pointclouds, params, scratch):
     return out
 
 
-def _register(ortho, window, ortho_grid, pointclouds, folder, params, progress):
+def _register(ortho, window, ortho_grid, pointclouds, folder, params, progress,
+              pointcloud_crs):
     paths = {k: os.path.join(folder, v) for k, v in FILES.items()}
     for out in paths.values():
         check_not_input(out, [ortho, *pointclouds])
     _remove(paths["transform"], paths["verification"], paths["manifest"])   # none stale
     run = _Run(progress)
     run.summaries["ortho_window"] = _window_summary(window, ortho_grid)
+    run.pointcloud_crs = pointcloud_crs
     try:
         return _stages(ortho, window, ortho_grid, pointclouds, folder, params, paths, run,
                        progress)
@@ -147,7 +154,7 @@ def _stages(ortho, window, ortho_grid, pointclouds, folder, params, paths, run, 
     threshold = params.ransac_threshold or 5 * cell
     run.stage("rasterize", 0.33, lambda p: rasterize_pointcloud(
         pointclouds, paths["intensity"], reference=window, cell_size=params.cell_size,
-        crs=params.crs, ground=params.ground, progress=p))
+        crs=params.crs, ground=params.ground, reproject=True, progress=p))
     run.stage("segment_ortho", 0.12, lambda p: segment_markings(
         window, paths["ortho_semantic"], paths["ortho_markings"], method=params.segmentation,
         sensor="ortho", model=params.ortho_model, class_map=params.class_map, progress=p))
@@ -196,6 +203,7 @@ def _stages(ortho, window, ortho_grid, pointclouds, folder, params, paths, run, 
     doc = estimate_outputs(fit, kept, crs, crs_wkt, paths["transform"], paths["residuals"],
                            paths["points"], {"inputs": {"ortho": os.fspath(ortho),
                                                         "pointclouds": pointclouds},
+                                             "pointcloud_crs": run.pointcloud_crs,
                                              "refinement": refinement,
                                              "verification": verification})
     points = _assessment_points(params.control_points, kept)
@@ -207,7 +215,7 @@ def _stages(ortho, window, ortho_grid, pointclouds, folder, params, paths, run, 
     run.summaries["assess"] = assess_summary
     if params.write_registered:
         paths["registered"] = run.stage("apply", 0.05, lambda p: _apply_all(
-            pointclouds, folder, fit.transform, p))
+            pointclouds, folder, fit.transform, crs_wkt, p))
     manifest = _manifest(ortho, pointclouds, params, run, doc, paths)
     write_json(paths["manifest"], manifest, default=str)
     progress.set(1.0)
@@ -270,6 +278,7 @@ class _Run:
     def __init__(self, progress):
         self.progress, self.done = progress, 0.0
         self.timings, self.summaries = {}, {}
+        self.pointcloud_crs = None      # the point clouds' own CRS (they may be moved)
 
     def stage(self, name, share, fn):
         self.progress.check()
@@ -290,12 +299,12 @@ def _assessment_points(control_points, kept):
             for i in range(len(kept))]
 
 
-def _apply_all(pointclouds, folder, transform, progress):
+def _apply_all(pointclouds, folder, transform, crs_wkt, progress):
     outs = []
     for i, path in enumerate(pointclouds):
         out = registered_name(path, os.path.join(folder, "registered"), "_registered")
         os.makedirs(os.path.dirname(out), exist_ok=True)
-        apply_to_las(path, out, transform,
+        apply_to_las(path, out, transform, crs=crs_wkt,
                      progress=progress.sub(i / len(pointclouds), (i + 1) / len(pointclouds)))
         outs.append(out)
     return outs
@@ -336,7 +345,8 @@ def _versions():
 
 def _manifest_head(ortho, pointclouds, params, run):
     files = [{"path": p, "bytes": os.path.getsize(p)} for p in [ortho, *pointclouds]]
-    return {"inputs": files, "parameters": asdict(params), "versions": _versions(),
+    return {"inputs": files, "pointcloud_crs": run.pointcloud_crs,
+            "parameters": asdict(params), "versions": _versions(),
             "models": run.summaries.get("match", {}).get("models", {}),
             "timings_s": run.timings, "stages": run.summaries}
 

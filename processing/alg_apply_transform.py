@@ -30,7 +30,8 @@ class ApplyTransformAlgorithm(SemregAlgorithm):
         p(QgsProcessingParameterMultipleLayers("INPUTS", self.tr("Files to register"),
                                                QgsProcessing.SourceType.TypeFile),
           "LAS/LAZ files, rasters (GeoTIFF…) and vector files (GeoPackage…) in the point "
-          "cloud's coordinates.")
+          "cloud's coordinates. A LAS/LAZ file in another CRS than the transform's is moved "
+          "into that CRS with PROJ first, and its copy is written in it.")
         p(QgsProcessingParameterFile("TRANSFORM", self.tr("Transform JSON"), extension="json"),
           "Transform from semreg:estimatetransform (point cloud → reference), or a corridor "
           "correction (corridor.json) from semreg:registercorridor.")
@@ -52,7 +53,7 @@ class ApplyTransformAlgorithm(SemregAlgorithm):
                                               progress_for(feedback))
             return {"OUTPUT_FILES": outputs, "PDAL_MATRIX": "", "OUTPUT_FOLDER": folder}
         transform, crs, _ = read_transform_json(source)
-        outputs = apply_to_files(paths, transform, folder, suffix, progress_for(feedback))
+        outputs = apply_to_files(paths, transform, folder, suffix, progress_for(feedback), crs)
         matrix = pdal_matrix(transform)
         write_json(os.path.join(folder, "pdal_transformation.json"),
                    {"pipeline": [{"type": "filters.transformation", "matrix": matrix}],

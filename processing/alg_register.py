@@ -65,7 +65,9 @@ class RegisterAlgorithm(SemregAlgorithm):
           "limits is read.")
         p(QgsProcessingParameterMultipleLayers("POINTCLOUDS", self.tr("Point clouds (LAS/LAZ)"),
                                                QgsProcessing.SourceType.TypeFile),
-          "One or more LAS/LAZ files of the drive, in the ortho's CRS.")
+          "One or more LAS/LAZ files of the drive, all in one CRS: the ortho's, or another "
+          "one whose points are moved into the ortho's CRS with PROJ as they are read (the "
+          "transform and the registered copies are then in the ortho's CRS).")
         p(QgsProcessingParameterCrs("CRS", self.tr("Point-cloud CRS (override)"), optional=True),
           "The point clouds' CRS, for files that do not carry one (or carry a wrong one).",
           advanced=True)

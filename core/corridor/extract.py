@@ -11,7 +11,7 @@ from osgeo import gdal
 from ..atomic import atomic_path
 from ..errors import InputError
 from ..raster_io import GTIFF_OPTIONS, raster_grid
-from ..reproject import moved_points
+from ..rasterize.reproject import moved_points
 from .correction import distance_along
 
 CHUNK = 1_000_000
@@ -28,8 +28,8 @@ class Extract:
 
 def extract_points(segment, parameter, path, out, reprojection=None):
     """Write the points of `segment` (parameter in [lo, hi)) to `out`; returns an Extract.
-    With a `reprojection` that moves them (core/reproject.py), `out` holds them in its target
-    CRS (the ortho's), and the bounds are there."""
+    With a `reprojection` that moves them (core/rasterize/reproject.py), `out` holds them in
+    its target CRS (the ortho's), and the bounds are there."""
     moving = reprojection is not None and not reprojection.identity
     writer, n, total = None, 0, 0.0
     lo_xy, hi_xy = np.full(2, np.inf), np.full(2, -np.inf)

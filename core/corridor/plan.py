@@ -49,7 +49,7 @@ class Plan:
 
 def plan_segments(pointclouds, segment_length, progress=NO_PROGRESS, reprojection=None):
     """The Plan of a drive given as LAS/LAZ tiles; its track and axis are in the CRS
-    `reprojection` (core/reproject.py) takes the points to, else in the tiles' own."""
+    `reprojection` (core/rasterize/reproject.py) takes the points to, else in the tiles' own."""
     if not segment_length > 0:
         raise InputError(f"segment length {segment_length!r} must be a positive number of "
                          "metres")

@@ -19,7 +19,7 @@ from ..atomic import check_not_input, write_json
 from ..errors import InputError
 from ..pipeline import RegisterParams, _crs_name, ortho_grid   # the chain's own CRS rules
 from ..progress import NO_PROGRESS
-from ..reproject import to_ortho
+from ..rasterize.reproject import to_ortho
 from .adjust import MAX_JUMP, build_corridor
 from .correction import write_corridor_json
 from .engine import run_tasks

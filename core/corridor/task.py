@@ -13,7 +13,7 @@ import time
 from ..atomic import write_json
 from ..errors import Cancelled, SemregError
 from ..pipeline import RegisterParams, register
-from ..reproject import Reprojection
+from ..rasterize.reproject import Reprojection
 from ..transform import read_transform_json
 from .correction import KEYS
 from .extract import cut_ortho, extract_points

@@ -19,7 +19,8 @@ import numpy as np
 from ..atomic import check_not_input
 from ..errors import InputError
 from ..progress import NO_PROGRESS
-from ..raster_io import RasterWriter
+from ..raster_io import RasterWriter, raster_grid
+from .reproject import Reprojection
 from .enhance import Encoding, max_filter as apply_max_filter, tag_max_filter
 from .extent import data_bounds, output_grid
 from .fill import tin_fill
@@ -37,13 +38,16 @@ def rasterize_pointcloud(paths, output, *, reference=None, cell_size=None, exten
                          crs=None, ground="csf", csf_params=None, statistic="mean", max_gap=5,
                          gap_unit="cells", normalize="none", max_filter=3,
                          chunk_size=1_000_000, tile_cells=TILE_CELLS, temp_dir=None,
-                         progress=NO_PROGRESS):
+                         reproject=False, progress=NO_PROGRESS):
     """Rasterize the ground points' intensity of one or many LAS/LAZ files to `output`.
 
     reference: raster whose pixel grid (and cell size, unless `cell_size` is given) the
         output snaps to, over its overlap with the point clouds.
     cell_size / extent: the grid without a reference (extent default: the data bounds).
     crs: overrides the files' CRS ('EPSG:n' or WKT); needed when they carry none.
+    reproject: when the reference raster is in another CRS than the point clouds, move the
+        points into its CRS with PROJ as they are read (core/rasterize/reproject.py) instead of
+        refusing; the output grid, and `extent`, are then in the reference's CRS.
     ground: 'csf' (cloth simulation filter, `csf_params` overrides CsfParams), 'classification'
         (ASPRS class 2) or 'none'.
     statistic: 'mean', 'max' or 'median' intensity of the ground points in a cell.
@@ -65,8 +69,10 @@ def rasterize_pointcloud(paths, output, *, reference=None, cell_size=None, exten
     encoding = Encoding(normalize)
     infos = scan(paths)
     check_not_input(output, [i.path for i in infos] + [reference])
-    grid = output_grid(data_bounds(infos), resolve_crs(infos, crs), reference, cell_size,
-                       extent)
+    points_crs = resolve_crs(infos, crs)
+    moving = _into_reference(infos, points_crs, reference) if reproject else None
+    grid = output_grid(_bounds(data_bounds(infos), moving),
+                       moving.target_wkt if moving else points_crs, reference, cell_size, extent)
     settings = dataclasses.replace(settings, gap=_gap_cells(max_gap, gap_unit, grid))
     # a tile's raster halo: the gap closing looks max_gap cells out, the TIN corners of a
     # gap lie up to max_gap + 1 beyond it, the max filter its radius; plus a margin
@@ -80,7 +86,7 @@ def rasterize_pointcloud(paths, output, *, reference=None, cell_size=None, exten
     with tempfile.TemporaryDirectory(prefix="semreg-rasterize-", dir=temp_dir) as folder:
         store = TileStore(layout, folder)
         t = time.perf_counter()
-        summary.update(_spill(infos, store, settings, progress.sub(0.0, 0.5)))
+        summary.update(_spill(infos, store, settings, moving, progress.sub(0.0, 0.5)))
         summary["timings"]["read"] = time.perf_counter() - t
         job = _TileJob(store, settings, encoding, folder)
         job.run(progress.sub(0.5, 0.95))
@@ -137,10 +143,25 @@ def _grid_dict(grid):
             "height": grid.height, "geotransform": list(grid.geotransform)}
 
 
-def _spill(infos, store, settings, progress):
-    """Pass 1: read the files that reach the grid, keep the usable points, tile them."""
+def _into_reference(infos, points_crs, reference):
+    """The Reprojection of the points into the reference raster's CRS, or None when there
+    is nothing to move (no reference, no CRS on it, or the same CRS)."""
+    ref_crs = raster_grid(reference).crs_wkt if reference is not None else ""
+    if not ref_crs:
+        return None
+    moving = Reprojection(points_crs, ref_crs, data_bounds(infos))
+    return None if moving.identity else moving
+
+
+def _bounds(bounds, moving):
+    return moving.bounds(bounds) if moving else bounds
+
+
+def _spill(infos, store, settings, moving, progress):
+    """Pass 1: read the files that reach the grid, keep the usable points (moved into the
+    grid's CRS when `moving`), tile them."""
     reach = _expanded(store.layout.grid.bounds, store.layout.reach)
-    wanted = [i for i in infos if _touches(i.bounds, reach)]
+    wanted = [i for i in infos if _touches(_bounds(i.bounds, moving), reach)]
     by_class = settings.ground == "classification"
     total = sum(i.point_count for i in wanted)
     read = kept = 0
@@ -150,7 +171,8 @@ def _spill(infos, store, settings, progress):
             keep = usable(points)
             if by_class:
                 keep &= is_ground_class(points)
-            fields = (points.x, points.y, points.z, points.intensity)
+            x, y = moving.xy(points.x, points.y) if moving else (points.x, points.y)
+            fields = (x, y, points.z, points.intensity)
             if not keep.all():      # copy only when a point goes
                 fields = [f[keep] for f in fields]
             store.add(*fields)

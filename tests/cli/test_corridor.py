@@ -7,6 +7,8 @@ import laspy
 import numpy as np
 import pytest
 
+from semantic_registration.tests.core.crs_copies import reprojected
+
 pytestmark = pytest.mark.slow
 
 # three 40 m segments; the middle one's paint is gone (seed 2: the outer two register)
@@ -35,23 +37,6 @@ def run(qgis_process, drive, tmp_path_factory):
     code, doc, _, err = _register(qgis_process, drive, folder, "WRITE_REGISTERED=true")
     assert code == 0, err
     return folder, doc["results"], err
-
-
-def _reprojected(tile, folder, epsg):
-    """A copy of a LAS/LAZ tile in EPSG:`epsg` (pyproj, independent of the plugin's PROJ
-    calls), every other attribute as it was."""
-    import pyproj
-
-    las = laspy.read(str(tile))
-    to = pyproj.Transformer.from_crs(las.header.parse_crs(), pyproj.CRS.from_epsg(epsg),
-                                     always_xy=True)
-    x, y = to.transform(np.asarray(las.x), np.asarray(las.y))
-    las.change_scaling(offsets=[np.floor(x.min()), np.floor(y.min()), las.header.offsets[2]])
-    las.x, las.y = x, y
-    las.header.add_crs(pyproj.CRS.from_epsg(epsg))
-    out = folder / tile.split("/")[-1]
-    las.write(str(out))
-    return str(out)
 
 
 def _corridor(path):
@@ -192,7 +177,7 @@ def utm_run(qgis_process, drive, tmp_path_factory):
     """The same drive delivered in UTM zone 51N (EPSG:32651) against the ortho's TWD97 / TM2
     (EPSG:3826): another projection, about 0.8° of grid rotation and 300 ppm of scale."""
     tiles = tmp_path_factory.mktemp("utm_tiles")
-    utm = {**drive, "laz": [_reprojected(t, tiles, 32651) for t in drive["laz"]]}
+    utm = {**drive, "laz": [reprojected(t, tiles, 32651) for t in drive["laz"]]}
     folder = tmp_path_factory.mktemp("corridor_utm")
     code, doc, _, err = _register(qgis_process, utm, folder, "WRITE_REGISTERED=true")
     assert code == 0, err

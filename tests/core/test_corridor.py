@@ -262,7 +262,7 @@ def _utm_tile(path, t):
 
 def test_points_in_another_crs_are_moved_into_the_orthos(tmp_path):
     from semantic_registration.core.raster_io import crs_wkt
-    from semantic_registration.core.reproject import Reprojection
+    from semantic_registration.core.rasterize.reproject import Reprojection
 
     t = np.linspace(0.0, 12.0, 1201)
     src, x, y = _utm_tile(tmp_path / "utm.laz", t)
@@ -284,7 +284,7 @@ def test_a_segment_of_a_drive_in_another_crs_is_extracted_in_the_orthos(tmp_path
     from semantic_registration.core.corridor.extract import extract_points
     from semantic_registration.core.corridor.plan import Segment
     from semantic_registration.core.raster_io import crs_wkt
-    from semantic_registration.core.reproject import to_ortho
+    from semantic_registration.core.rasterize.reproject import to_ortho
 
     t = np.linspace(0.0, 12.0, 1201)
     src, x, y = _utm_tile(tmp_path / "utm.laz", t)

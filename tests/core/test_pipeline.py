@@ -97,6 +97,32 @@ def test_a_small_cloud_in_a_large_ortho_reads_only_the_window_around_it(test_sce
     assert not list((tmp_path / "run").glob("*.vrt"))     # the window was scratch
 
 
+def test_a_point_cloud_in_another_crs_is_registered_in_the_orthos(test_scene, tmp_path):
+    """The scene's LAZ delivered in UTM 51N (EPSG:32651) against its TWD97 / TM2 ortho: the
+    points are moved into the ortho's CRS as they are read, the transform is as accurate as
+    the same-CRS run's (test_the_registration_is_accurate), and the registered copy is in
+    the ortho's CRS."""
+    from semantic_registration.core.apply import apply_to_las
+    from semantic_registration.core.transform import read_transform_json
+    from semantic_registration.tests.core.crs_copies import reprojected
+
+    (tmp_path / "utm").mkdir()
+    utm = reprojected(test_scene["pointcloud"], tmp_path / "utm", 32651)
+    paths, manifest = register(test_scene["ortho"], [utm], str(tmp_path / "run"))
+    errors = run_errors(Path(test_scene["ortho"]).parent, Path(paths["transform"]).parent)
+    assert errors["transform_max"] < 0.08 and manifest["verification"]["verdict"] == "ok"
+    assert manifest["pointcloud_crs"] == "EPSG:32651"
+    transform, crs, doc = read_transform_json(paths["transform"])
+    assert crs == "EPSG:3826" and doc["pointcloud_crs"] == "EPSG:32651"
+    out = tmp_path / "registered.laz"
+    apply_to_las(utm, out, transform, crs=crs)
+    registered, original = laspy.read(str(out)), laspy.read(test_scene["pointcloud"])
+    assert registered.header.parse_crs().to_epsg() == 3826
+    truth = read_transform_json(Path(test_scene["ortho"]).parent / "truth_transform.json")[0]
+    tx, ty = truth.apply(np.asarray(original.x), np.asarray(original.y))
+    assert np.hypot(registered.x - tx, registered.y - ty).max() < 0.08
+
+
 def test_output_folder_holding_an_input_name_is_refused(test_scene, tmp_path):
     ortho = tmp_path / FILES["intensity"]
     shutil.copy(test_scene["ortho"], ortho)

@@ -12,10 +12,11 @@ import numpy as np
 import pyproj
 from osgeo import osr
 
-from .errors import CrsError
-from .rasterize.crs import equivalent
-from .rasterize.extent import data_bounds
-from .rasterize.lasio import resolve_crs, scan
+from ..errors import CrsError
+from ..raster_io import crs_wkt
+from .crs import equivalent
+from .extent import data_bounds
+from .lasio import header_crs, resolve_crs, scan
 
 EDGE_POINTS = 21        # per edge of a box: a projected box's edges are curves
 SAME = 1e-3             # map units: CRSs this close over the data are one CRS
@@ -29,11 +30,21 @@ def to_ortho(pointclouds, ortho_wkt, override=None):
     return Reprojection(resolve_crs(infos, override), ortho_wkt, data_bounds(infos))
 
 
+def into_crs(path, header, crs):
+    """The Reprojection of one open LAS/LAZ file (its `header`) into `crs` (EPSG:n or WKT),
+    where a transform or correction lives; nothing to do when the file names no CRS (it is
+    taken to be in that one already)."""
+    target = crs_wkt(crs)
+    box = (header.mins[0], header.mins[1], header.maxs[0], header.maxs[1])
+    return Reprojection(header_crs(path, header) or target, target, box)
+
+
 class Reprojection:
     """x, y from `source_wkt` to `target_wkt`; `identity` when there is nothing to do."""
 
     def __init__(self, source_wkt, target_wkt, bounds):
         self.source_wkt, self.target_wkt = source_wkt, target_wkt
+        self.source_bounds = tuple(map(float, bounds))      # the data's, in the source CRS
         self.identity = equivalent(source_wkt, target_wkt, bounds, SAME)
         self._to_target = None if self.identity else _transformation(source_wkt, target_wkt)
 
@@ -71,13 +82,13 @@ class Reprojection:
     def to_dict(self):
         """What a task needs to rebuild it (JSON-plain)."""
         return {"source_wkt": self.source_wkt, "target_wkt": self.target_wkt,
-                "identity": self.identity}
+                "source_bounds": self.source_bounds, "identity": self.identity}
 
     @classmethod
     def from_dict(cls, doc):
         self = cls.__new__(cls)
         self.source_wkt, self.target_wkt = doc["source_wkt"], doc["target_wkt"]
-        self.identity = doc["identity"]
+        self.source_bounds, self.identity = tuple(doc["source_bounds"]), doc["identity"]
         self._to_target = None if self.identity else _transformation(self.source_wkt,
                                                                       self.target_wkt)
         return self
