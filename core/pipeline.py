@@ -35,8 +35,8 @@ from .match.stage import match_features
 from .matches import write_matches
 from .progress import NO_PROGRESS
 from .raster_io import raster_grid
-from .rasterize.stage import rasterize_pointcloud
 from .rasterize.reproject import to_ortho
+from .rasterize.stage import rasterize_pointcloud
 from .segment.stage import segment_markings
 from .verify import require_accepted, verify
 

@@ -20,13 +20,13 @@ from ..atomic import check_not_input
 from ..errors import InputError
 from ..progress import NO_PROGRESS
 from ..raster_io import RasterWriter, raster_grid
-from .reproject import Reprojection
 from .enhance import Encoding, max_filter as apply_max_filter, tag_max_filter
 from .extent import data_bounds, output_grid
 from .fill import tin_fill
 from .grid_accumulate import STATISTICS, accumulator
 from .ground import METHODS, CsfTile, csf_params as make_csf_params, is_ground_class, usable
 from .lasio import read_points, resolve_crs, scan
+from .reproject import Reprojection
 from .tiles import TileLayout, TileStore
 
 TILE_CELLS = 2048      # core tile edge: ~40 m at 2 cm, ~400 m at 20 cm

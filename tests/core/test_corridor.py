@@ -91,6 +91,8 @@ def test_plan_without_gps_time_goes_along_the_drive_axis(tmp_path):
     (ax, ay), (bx, by) = plan.path
     assert np.hypot(bx - ax, by - ay) == pytest.approx(100.0, abs=0.01)
     assert abs((bx - ax) * 0.8 - (by - ay) * 0.6) < 0.01        # along the drive
+    # its track: the axis line's two ends at their distances along it
+    assert np.allclose(plan.track, [[0.0, ax, ay], [np.hypot(bx - ax, by - ay), bx, by]])
 
 
 def _tracked_corridor():
