@@ -5,11 +5,22 @@ or redone stage by stage. The run manifest records inputs, parameters, versions,
 and timings per stage. Before the transform is written it is verified against all the
 markings of the overlap (core/verify.py): a `failed` verdict, or a `doubtful` one unless the
 user accepts it, ends the run with the reasons and leaves no transform.json.
+
+Work follows the point cloud's footprint: every stage reads only the ortho window the point
+clouds can lie on (their bounds turned and shifted as far as the prior allows), so a drive in
+a city mosaic costs what the drive costs, not what the mosaic does. Point clouds in another
+CRS than the ortho are moved into the ortho's with PROJ as they are read
+(core/rasterize/reproject.py): the transform maps their coordinates in the ortho's CRS, and
+the registered copies are written in it.
 """
+import math
 import os
 import platform
+import tempfile
 import time
 from dataclasses import asdict, dataclass
+
+from osgeo import gdal
 
 from .apply import apply_to_las, registered_name
 from .assess import run_assessment
@@ -19,11 +30,12 @@ from .errors import CrsError, InputError, RefusedError
 from .decide import MIN_MATCHES, decide
 from .estimate import estimate_outputs
 from .filter import POOR_ANCHORS, filter_matches, require_matches
-from .match.overlap import align_overlap
+from .match.overlap import EDGE_MARGIN, align_overlap, search_box
 from .match.stage import match_features
 from .matches import write_matches
 from .progress import NO_PROGRESS
 from .raster_io import raster_grid
+from .rasterize.reproject import to_ortho
 from .rasterize.stage import rasterize_pointcloud
 from .segment.stage import segment_markings
 from .verify import require_accepted
@@ -36,6 +48,7 @@ FILES = {"intensity": "intensity.tif", "ortho_semantic": "ortho_semantic.tif",
          "residuals": "residuals.gpkg", "report": "report.html", "report_json": "report.json",
          "report_csv": "report.csv", "assess_residuals": "control_residuals.gpkg",
          "verification": "verification.json", "manifest": "run_manifest.json"}
+WINDOW_PAD = 2.0    # metres of ortho beyond where the points can lie: the segmentation's context
 
 
 @dataclass
@@ -71,8 +84,13 @@ def register(ortho, pointclouds, folder, params=None, progress=NO_PROGRESS):
     if not pointclouds:
         raise InputError("no point cloud given; pass one or more LAS/LAZ files")
     grid = ortho_grid(ortho)
+    reprojection = to_ortho(pointclouds, grid.crs_wkt, params.crs)
     _make_folder(folder)
-    return _register(ortho, grid, pointclouds, folder, params, progress)
+    with tempfile.TemporaryDirectory(prefix="semreg-window-") as scratch:
+        window = ortho_window(ortho, grid, reprojection.bounds(reprojection.source_bounds),
+                              params, scratch)
+        return _register(ortho, window, grid, pointclouds, folder, params, progress,
+                         _crs_name(reprojection.source_wkt))
 
 
 def ortho_grid(ortho):
@@ -85,14 +103,36 @@ def ortho_grid(ortho):
     return grid
 
 
-def _register(ortho, ortho_grid, pointclouds, folder, params, progress):
+def ortho_window(ortho, grid, footprint, params, scratch):
+    """The ortho as the stages read it: a VRT (in `scratch`) of only the pixels the point
+    clouds can lie on — their `footprint` (header bounds, in the ortho's CRS) turned by up to
+    MAX_ROTATION and shifted by up to MAX_OFFSET (and as far past it as the alignment looks
+    when its best reaches the prior's edge), plus WINDOW_PAD — or the ortho itself when
+    that is all of it or none of it (the rasterize stage then says there is no overlap)."""
+    xmin, ymin, xmax, ymax = footprint
+    half = ((xmax - xmin) / 2, (ymax - ymin) / 2)
+    box = search_box(((xmin + xmax) / 2, (ymin + ymax) / 2), half, math.hypot(*half),
+                     params.max_rotation, params.max_offset * (1 + EDGE_MARGIN) + WINDOW_PAD)
+    window = grid.pixel_window(box)
+    if window is None or window == (0, 0, grid.width, grid.height):
+        return os.fspath(ortho)
+    out = os.path.join(scratch, "ortho_window.vrt")
+    gdal.Translate(out, os.path.abspath(ortho), format="VRT", srcWin=list(window))
+    return out
+
+
+def _register(ortho, window, ortho_grid, pointclouds, folder, params, progress,
+              pointcloud_crs):
     paths = {k: os.path.join(folder, v) for k, v in FILES.items()}
     for out in paths.values():
         check_not_input(out, [ortho, *pointclouds])
     _remove(paths["transform"], paths["verification"], paths["manifest"])   # none stale
     run = _Run(progress)
+    run.summaries["ortho_window"] = _window_summary(window, ortho_grid)
+    run.pointcloud_crs = pointcloud_crs
     try:
-        return _stages(ortho, ortho_grid, pointclouds, folder, params, paths, run, progress)
+        return _stages(ortho, window, ortho_grid, pointclouds, folder, params, paths, run,
+                       progress)
     except RefusedError as exc:
         # a refused run says why in its manifest too, beside what it produced
         write_json(paths["manifest"], {**_manifest_head(ortho, pointclouds, params, run),
@@ -100,14 +140,23 @@ def _register(ortho, ortho_grid, pointclouds, folder, params, progress):
         raise
 
 
-def _stages(ortho, ortho_grid, pointclouds, folder, params, paths, run, progress):
+def _window_summary(window, grid):
+    """Which pixels of the ortho the run read: (col0, row0, cols, rows) of the whole."""
+    g = raster_grid(window)
+    col, row = grid.to_pixel(g.x0, g.y0)
+    return {"pixels": [int(round(float(col))), int(round(float(row))), g.width, g.height],
+            "of": [grid.width, grid.height], "bounds": list(g.bounds)}
+
+
+def _stages(ortho, window, ortho_grid, pointclouds, folder, params, paths, run, progress):
+    """Every stage on the ortho `window` (the stages' reference); `ortho` names the input."""
     cell = params.cell_size or ortho_grid.dx
     threshold = params.ransac_threshold or 5 * cell
     run.stage("rasterize", 0.33, lambda p: rasterize_pointcloud(
-        pointclouds, paths["intensity"], reference=ortho, cell_size=params.cell_size,
-        crs=params.crs, ground=params.ground, progress=p))
+        pointclouds, paths["intensity"], reference=window, cell_size=params.cell_size,
+        crs=params.crs, ground=params.ground, reproject=True, progress=p))
     run.stage("segment_ortho", 0.12, lambda p: segment_markings(
-        ortho, paths["ortho_semantic"], paths["ortho_markings"], method=params.segmentation,
+        window, paths["ortho_semantic"], paths["ortho_markings"], method=params.segmentation,
         sensor="ortho", model=params.ortho_model, class_map=params.class_map, progress=p))
     run.stage("segment_intensity", 0.08, lambda p: segment_markings(
         paths["intensity"], paths["intensity_semantic"], paths["intensity_markings"],
@@ -115,7 +164,7 @@ def _stages(ortho, ortho_grid, pointclouds, folder, params, paths, run, progress
         class_map=params.class_map, progress=p))
     alignment = run.stage("align", 0.07, lambda p: _align(paths, params, cell, run, p))
     matches, match_summary = run.stage("match", 0.3, lambda p: match_features(
-        ortho, paths["intensity"], reference_semantic=paths["ortho_semantic"],
+        window, paths["intensity"], reference_semantic=paths["ortho_semantic"],
         target_semantic=paths["intensity_semantic"], method=params.method,
         match_on=params.match_on, cell_size=cell, window=params.window,
         max_offset=params.max_offset, max_rotation=params.max_rotation,
@@ -146,6 +195,7 @@ def _stages(ortho, ortho_grid, pointclouds, folder, params, paths, run, progress
     doc = estimate_outputs(fit, kept, crs, crs_wkt, paths["transform"], paths["residuals"],
                            paths["points"], {"inputs": {"ortho": os.fspath(ortho),
                                                         "pointclouds": pointclouds},
+                                             "pointcloud_crs": run.pointcloud_crs,
                                              "refinement": refinement,
                                              "verification": verification})
     points = _assessment_points(params.control_points, kept)
@@ -158,7 +208,7 @@ def _stages(ortho, ortho_grid, pointclouds, folder, params, paths, run, progress
     run.summaries["assess"] = assess_summary
     if params.write_registered:
         paths["registered"] = run.stage("apply", 0.05, lambda p: _apply_all(
-            pointclouds, folder, fit.transform, p))
+            pointclouds, folder, fit.transform, crs_wkt, p))
     manifest = _manifest(ortho, pointclouds, params, run, doc, paths)
     write_json(paths["manifest"], manifest, default=str)
     progress.set(1.0)
@@ -230,6 +280,7 @@ class _Run:
     def __init__(self, progress):
         self.progress, self.done = progress, 0.0
         self.timings, self.summaries = {}, {}
+        self.pointcloud_crs = None      # the point clouds' own CRS (they may be moved)
 
     def stage(self, name, share, fn):
         self.progress.check()
@@ -250,12 +301,12 @@ def _assessment_points(control_points, kept):
             for i in range(len(kept))]
 
 
-def _apply_all(pointclouds, folder, transform, progress):
+def _apply_all(pointclouds, folder, transform, crs_wkt, progress):
     outs = []
     for i, path in enumerate(pointclouds):
         out = registered_name(path, os.path.join(folder, "registered"), "_registered")
         os.makedirs(os.path.dirname(out), exist_ok=True)
-        apply_to_las(path, out, transform,
+        apply_to_las(path, out, transform, crs=crs_wkt,
                      progress=progress.sub(i / len(pointclouds), (i + 1) / len(pointclouds)))
         outs.append(out)
     return outs
@@ -296,7 +347,8 @@ def _versions():
 
 def _manifest_head(ortho, pointclouds, params, run):
     files = [{"path": p, "bytes": os.path.getsize(p)} for p in [ortho, *pointclouds]]
-    return {"inputs": files, "parameters": asdict(params), "versions": _versions(),
+    return {"inputs": files, "pointcloud_crs": run.pointcloud_crs,
+            "parameters": asdict(params), "versions": _versions(),
             "models": run.summaries.get("match", {}).get("models", {}),
             "timings_s": run.timings, "stages": run.summaries}
 

@@ -8,6 +8,7 @@ the tiles that hold its points, so a segment's task reads nothing else.
 """
 import os
 from dataclasses import asdict, dataclass, field
+from functools import partial
 
 import laspy
 import numpy as np
@@ -33,6 +34,9 @@ class Plan:
     path: list          # the axis line [[x0, y0], [x1, y1]] for "distance", else None
     segments: list = field(default_factory=list)
     tile_ranges: dict = field(default_factory=dict)   # file → [lo, hi] of the parameter
+    # the drive's path as [[parameter, x, y], ...]: the points' mean position per time bin,
+    # or the axis line's two ends; where on the ground each value of the parameter lies
+    track: list = None
 
     def to_dict(self):
         return asdict(self)
@@ -40,22 +44,24 @@ class Plan:
     @classmethod
     def from_dict(cls, doc):
         return cls(doc["parameter"], doc["path"], [Segment(**s) for s in doc["segments"]],
-                   doc["tile_ranges"])
+                   doc["tile_ranges"], doc.get("track"))
 
 
-def plan_segments(pointclouds, segment_length, progress=NO_PROGRESS):
-    """The Plan of a drive given as LAS/LAZ tiles."""
+def plan_segments(pointclouds, segment_length, progress=NO_PROGRESS, reprojection=None):
+    """The Plan of a drive given as LAS/LAZ tiles; its track and axis are in the CRS
+    `reprojection` (core/rasterize/reproject.py) takes the points to, else in the tiles' own."""
     if not segment_length > 0:
         raise InputError(f"segment length {segment_length!r} must be a positive number of "
                          "metres")
     timed = [_has_gps_time(p) for p in pointclouds]
+    chunks = partial(_chunks, pointclouds, reprojection)
     if all(timed):
-        return _by_time(pointclouds, segment_length, progress)
+        return _by_time(chunks, pointclouds, segment_length, progress)
     if any(timed):
         plain = [p for p, t in zip(pointclouds, timed) if not t]
         raise InputError(f"{plain[0]} has no GPS time but other tiles do; give tiles of one "
                          "point format (all with GPS time, or none)")
-    return _by_axis(pointclouds, segment_length, progress)
+    return _by_axis(chunks, pointclouds, segment_length, progress)
 
 
 def _has_gps_time(path):
@@ -67,8 +73,9 @@ def _has_gps_time(path):
             from None
 
 
-def _chunks(pointclouds, progress):
-    """(file, chunk) over all tiles, with progress by points read."""
+def _chunks(pointclouds, reprojection, progress):
+    """(file, chunk, x, y) over all tiles, x and y reprojected, with progress by points
+    read."""
     counts = []
     for p in pointclouds:
         with laspy.open(os.fspath(p)) as reader:
@@ -77,40 +84,46 @@ def _chunks(pointclouds, progress):
     for p in pointclouds:
         with laspy.open(os.fspath(p)) as reader:
             for pts in reader.chunk_iterator(CHUNK):
-                yield p, pts
+                x, y = (reprojection.xy(pts.x, pts.y) if reprojection else
+                        (np.asarray(pts.x), np.asarray(pts.y)))
+                yield p, pts, x, y
                 done += len(pts)
                 progress.step(done / total)
 
 
-def _by_time(pointclouds, segment_length, progress):
+def _by_time(chunks, pointclouds, segment_length, progress):
     bins, ranges = [], {}
-    for path, pts in _chunks(pointclouds, progress):
+    for path, pts, x, y in chunks(progress):
         t = np.asarray(pts.gps_time, float)
         if not len(t):
             continue
         _widen(ranges, path, t.min(), t.max())
         k = np.floor(t / TIME_BIN).astype(np.int64)
         keys, inv = np.unique(k, return_inverse=True)
-        bins.append((keys, np.bincount(inv, np.asarray(pts.x)), np.bincount(inv, np.asarray(pts.y)),
+        bins.append((keys, np.bincount(inv, x), np.bincount(inv, y), np.bincount(inv, t),
                      np.bincount(inv)))
     if not bins:
         raise InputError(f"the point clouds {', '.join(map(str, pointclouds))} hold no points")
-    keys, xy = _merge(bins)
+    keys, means = _merge(bins)
+    xy = means[:, :2]
     step = np.hypot(*np.diff(xy, axis=0).T)
     driven = np.concatenate([[0.0], np.cumsum(step)])
     times = (keys + 0.5) * TIME_BIN
     cuts = _cuts(driven, segment_length)
     edges = [keys[0] * TIME_BIN] + [float(np.interp(c, driven, times)) for c in cuts] \
         + [(keys[-1] + 1) * TIME_BIN]
-    return Plan("gps_time", None, _segments(edges, ranges), ranges)
+    # the mean time of a bin's points, not its middle: a bin the drive only enters holds its
+    # first points, and their mean position belongs to their own time
+    track = [[float(t), float(x), float(y)] for x, y, t in means]
+    return Plan("gps_time", None, _segments(edges, ranges), ranges, track)
 
 
 def _merge(bins):
-    """Sum the per-chunk bins by key: (sorted keys, mean (x, y) per key)."""
+    """Sum the per-chunk bins by key: (sorted keys, mean x, y and time per key)."""
     keys = np.concatenate([b[0] for b in bins])
     uniq, inv = np.unique(keys, return_inverse=True)
-    sums = [np.bincount(inv, np.concatenate([b[i] for b in bins])) for i in (1, 2, 3)]
-    return uniq, np.column_stack([sums[0] / sums[2], sums[1] / sums[2]])
+    sums = [np.bincount(inv, np.concatenate([b[i] for b in bins])) for i in (1, 2, 3, 4)]
+    return uniq, np.column_stack([sums[0] / sums[3], sums[1] / sums[3], sums[2] / sums[3]])
 
 
 def _cuts(driven, segment_length):
@@ -120,11 +133,10 @@ def _cuts(driven, segment_length):
     return [total * k / n for k in range(1, n)]
 
 
-def _by_axis(pointclouds, segment_length, progress):
+def _by_axis(chunks, pointclouds, segment_length, progress):
     """No GPS time: the main axis of the points' footprint, cut into equal stretches."""
     moments = np.zeros(6)
-    for _, pts in _chunks(pointclouds, progress.sub(0.0, 0.5)):
-        x, y = np.asarray(pts.x), np.asarray(pts.y)
+    for _, _, x, y in chunks(progress.sub(0.0, 0.5)):
         moments += (len(x), x.sum(), y.sum(), (x * x).sum(), (x * y).sum(), (y * y).sum())
     if not moments[0]:
         raise InputError(f"the point clouds {', '.join(map(str, pointclouds))} hold no points")
@@ -133,8 +145,8 @@ def _by_axis(pointclouds, segment_length, progress):
     cov = np.array([[sxx / n - mx * mx, sxy / n - mx * my], [sxy / n - mx * my, syy / n - my * my]])
     axis = np.linalg.eigh(cov)[1][:, -1]
     ranges = {}
-    for path, pts in _chunks(pointclouds, progress.sub(0.5, 1.0)):
-        d = (np.asarray(pts.x) - mx) * axis[0] + (np.asarray(pts.y) - my) * axis[1]
+    for path, _, x, y in chunks(progress.sub(0.5, 1.0)):
+        d = (x - mx) * axis[0] + (y - my) * axis[1]
         if len(d):
             _widen(ranges, path, d.min(), d.max())
     lo = min(r[0] for r in ranges.values())
@@ -145,7 +157,8 @@ def _by_axis(pointclouds, segment_length, progress):
     n_seg = max(1, int(round((hi - lo) / segment_length)))
     edges = list(np.linspace(0.0, hi - lo, n_seg + 1))
     edges[-1] = np.nextafter(edges[-1], np.inf)   # the farthest point belongs to the last one
-    return Plan("distance", line, _segments(edges, ranges), ranges)
+    track = [[0.0, *line[0]], [float(hi - lo), *line[1]]]
+    return Plan("distance", line, _segments(edges, ranges), ranges, track)
 
 
 def _widen(ranges, path, lo, hi):
