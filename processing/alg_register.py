@@ -13,7 +13,7 @@ from ..core.match.methods import METHODS
 from ..core.pipeline import RegisterParams, register
 from .alg_rasterize import GROUND
 from .base import SemregAlgorithm, progress_for
-from .qgis_io import control_points_from_source, crs_strings, raster_file
+from .qgis_io import control_points_from_source, raster_file
 from .styles import load_styled, style_markings, style_matches, style_residuals
 
 Number = QgsProcessingParameterNumber.Type
@@ -60,10 +60,14 @@ class RegisterAlgorithm(SemregAlgorithm):
         d = RegisterParams()
         p = self.addHelpedParameter
         p(QgsProcessingParameterRasterLayer("ORTHO", self.tr("Orthophoto (reference)")),
-          "The UAV orthophoto the point cloud is registered to.")
+          "The UAV orthophoto the point cloud is registered to (a GeoTIFF or a VRT of a "
+          "mosaic): only the window the point cloud can lie on under the offset and rotation "
+          "limits is read.")
         p(QgsProcessingParameterMultipleLayers("POINTCLOUDS", self.tr("Point clouds (LAS/LAZ)"),
                                                QgsProcessing.SourceType.TypeFile),
-          "One or more LAS/LAZ files of the drive, in the ortho's CRS.")
+          "One or more LAS/LAZ files of the drive, all in one CRS: the ortho's, or another "
+          "one whose points are moved into the ortho's CRS with PROJ as they are read (the "
+          "transform and the registered copies are then in the ortho's CRS).")
         p(QgsProcessingParameterCrs("CRS", self.tr("Point-cloud CRS (override)"), optional=True),
           "The point clouds' CRS, for files that do not carry one (or carry a wrong one).",
           advanced=True)
@@ -137,7 +141,7 @@ class RegisterAlgorithm(SemregAlgorithm):
         params = RegisterParams(
             cell_size=(self.parameterAsDouble(parameters, "CELL_SIZE", context)
                        if parameters.get("CELL_SIZE") not in (None, "") else None),
-            crs=self._crs(parameters, context),
+            crs=self.override_crs(parameters, context),
             ground=enum("GROUND", GROUND), segmentation=enum("SEGMENTATION", SEGMENTATION),
             ortho_model=self.parameterAsFile(parameters, "ORTHO_MODEL", context) or None,
             intensity_model=self.parameterAsFile(parameters, "INTENSITY_MODEL", context) or None,
@@ -173,10 +177,4 @@ class RegisterAlgorithm(SemregAlgorithm):
         feedback.pushInfo(f"registered with {out['N_KEPT']} matches, verification "
                           f"{out['VERDICT']}; timings (s): {manifest['timings_s']}")
         return out
-
-    def _crs(self, parameters, context):
-        if parameters.get("CRS") in (None, ""):
-            return None
-        crs = self.parameterAsCrs(parameters, "CRS", context)
-        return crs_strings(crs)[1] if crs.isValid() else None
 

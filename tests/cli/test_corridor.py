@@ -7,6 +7,8 @@ import laspy
 import numpy as np
 import pytest
 
+from semantic_registration.tests.core.crs_copies import reprojected
+
 pytestmark = pytest.mark.slow
 
 # three 40 m segments; the middle one's paint is gone (seed 2: the outer two register)
@@ -65,6 +67,35 @@ def test_drift_corrected_along_the_drive(run, drive):
 
 def _centre(folder, index):
     return json.loads((folder / f"segment_{index:03d}" / "segment.json").read_text())["centre"]
+
+
+def test_shift_field_is_the_correction_per_place(run, qgis_app):
+    from osgeo import gdal
+    from qgis.core import QgsRasterLayer
+
+    folder, results, _ = run
+    path = results["SHIFT_FIELD"]
+    manifest = json.loads((folder / "corridor_manifest.json").read_text())
+    assert path == str(folder / "corridor_shift.tif") == manifest["shift_field"]
+    layer = QgsRasterLayer(path, "shift")
+    assert layer.isValid() and layer.bandCount() == 2
+    assert layer.crs().authid() == "EPSG:3826"
+    ds = gdal.Open(path)
+    g, nodata = ds.GetGeoTransform(), ds.GetRasterBand(1).GetNoDataValue()
+    dx, dy = (ds.GetRasterBand(b).ReadAsArray().astype(float) for b in (1, 2))
+    assert dx[0, 0] == nodata and dy[-1, -1] == nodata     # corners: beyond the reach
+    corridor = _corridor(results["CORRIDOR"])
+    assert len(corridor.track) > 20                 # a position per half second of drive
+    for t, x, y in corridor.track:                  # cells the drive passed over
+        col, row = int((x - g[0]) // g[1]), int((y - g[3]) // g[5])
+        cx, cy = g[0] + g[1] * (col + 0.5), g[3] + g[5] * (row + 0.5)
+        at, _ = corridor.parameter_at(np.array([cx]), np.array([cy]))
+        ex, ey = corridor.apply([cx], [cy], at)
+        assert abs(dx[row, col] - (ex[0] - cx)) < 1e-5 and abs(dy[row, col] - (ey[0] - cy)) < 1e-5
+        # and near the correction at the time the drive passed (the cell's centre is up to
+        # 0.7 m, a few hundredths of a second, from where the track passed)
+        vx, vy = corridor.apply([cx], [cy], [t])
+        assert np.hypot(dx[row, col] - (vx[0] - cx), dy[row, col] - (vy[0] - cy)) < 0.005
 
 
 def test_refused_segment_is_bridged_and_flagged(run):
@@ -139,3 +170,49 @@ def test_no_step_at_segment_joins(run, drive):
                     a["c"] * x + a["d"] * y + a["f"] - (b["c"] * x + b["d"] * y + b["f"]))
     # applying them piece by piece would leave steps (two affines agree only along a line)
     assert np.median(step) > 0.001
+
+
+@pytest.fixture(scope="module")
+def utm_run(qgis_process, drive, tmp_path_factory):
+    """The same drive delivered in UTM zone 51N (EPSG:32651) against the ortho's TWD97 / TM2
+    (EPSG:3826): another projection, about 0.8° of grid rotation and 300 ppm of scale."""
+    tiles = tmp_path_factory.mktemp("utm_tiles")
+    utm = {**drive, "laz": [reprojected(t, tiles, 32651) for t in drive["laz"]]}
+    folder = tmp_path_factory.mktemp("corridor_utm")
+    code, doc, _, err = _register(qgis_process, utm, folder, "WRITE_REGISTERED=true")
+    assert code == 0, err
+    return utm, folder, doc["results"]
+
+
+def test_a_drive_in_another_crs_registers_as_well(utm_run, run, drive):
+    from semantic_registration.core.synthetic.corridor_eval import corridor_errors
+
+    _, folder, results = utm_run
+    doc = json.loads((folder / "corridor.json").read_text())
+    assert doc["crs"] == "EPSG:3826"            # the correction is in the ortho's CRS
+    assert results["N_TRUSTED"] == run[1]["N_TRUSTED"]
+    truth = _corridor(drive["truth"])
+    # the correction applies to points in the ortho's CRS: the drive's own (TM2) tiles
+    same = corridor_errors(drive["laz"], truth, _corridor(run[1]["CORRIDOR"]))
+    other = corridor_errors(drive["laz"], truth, _corridor(results["CORRIDOR"]))
+    assert other["rms_after"] < 0.1 * other["rms_before"]
+    assert other["rms_after"] < same["rms_after"] + 0.01
+    # the drive's track, and so the shift field, lie on the ortho in its CRS
+    from osgeo import gdal
+
+    track, g = _corridor(results["CORRIDOR"]).track, gdal.Info(drive["vrt"], format="json")
+    (x0, y0), (x1, y1) = g["cornerCoordinates"]["lowerLeft"], g["cornerCoordinates"]["upperRight"]
+    assert ((track[:, 1] > x0) & (track[:, 1] < x1) & (track[:, 2] > y0)
+            & (track[:, 2] < y1)).all()
+
+
+def test_applying_it_writes_the_ortho_crs(utm_run, drive):
+    utm, _, results = utm_run
+    corridor = _corridor(results["CORRIDOR"])
+    for original, registered in zip(drive["laz"], results["REGISTERED"]):
+        out, src = laspy.read(registered), laspy.read(original)
+        assert out.header.parse_crs().to_epsg() == 3826
+        assert np.array_equal(out.gps_time, src.gps_time)
+        x, y = corridor.apply(src.x, src.y, src.gps_time)
+        # PROJ there and back, and a millimetre of storage in each file
+        assert np.hypot(out.x - x, out.y - y).max() < 0.002
