@@ -9,7 +9,6 @@ import io
 import numpy as np
 
 from .atomic import write_json, write_text
-from .verify import SOURCES
 
 CSV_FIELDS = ["gcp_id", "role", "origin", "src_x", "src_y", "dst_x", "dst_y", "dx", "dy", "d2",
               "loo_dx", "loo_dy"]
@@ -97,6 +96,12 @@ def histogram_svg(rows, width=420, height=200, bin_cm=1.0):
 
 
 VERDICT_COLOURS = {"ok": "#2e7d32", "doubtful": "#ef6c00", "failed": "#c62828"}
+
+
+# what a transform was fitted from (the verification block's `source`), in words
+SOURCES = {"matches": "the kept matches, refined on the windows",
+           "alignment": "the alignment of the whole overlap, refined on the windows (the "
+                        "matches were too few or not accepted)"}
 
 
 def _verdict(verification):

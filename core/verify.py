@@ -42,9 +42,6 @@ MAX_SCALE_ERROR = 0.006   # both rasters are georeferenced: a scale off by more 
 # search holds windows of its own
 DECISIVE = ("resolved", "unrivalled", "collapsed")
 MATCHES, ALIGNMENT = "matches", "alignment"   # what the transform was fitted from
-SOURCES = {MATCHES: "the kept matches, refined on the windows",
-           ALIGNMENT: "the alignment of the whole overlap, refined on the windows (the "
-                      "matches were too few or not accepted)"}
 RIVAL_SHARE = 0.5         # windows only the alternative aligns, of the transform's: resolved
 MIN_RIVAL_WINDOWS = 6     # … when the transform alone aligns at least this many
 

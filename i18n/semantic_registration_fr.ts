@@ -15,7 +15,7 @@
     </message>
     <message>
       <location filename="../processing/alg_apply_transform.py" line="30" />
-      <source>LAS/LAZ files, rasters (GeoTIFF…) and vector files (GeoPackage…) in the point cloud's coordinates.</source>
+      <source>LAS/LAZ files, rasters (GeoTIFF…) and vector files (GeoPackage…) in the point cloud's coordinates. A LAS/LAZ file in another CRS than the transform's is moved into that CRS with PROJ first, and its copy is written in it.</source>
       <translation type="unfinished" />
     </message>
     <message>
@@ -24,42 +24,42 @@
       <translation type="unfinished" />
     </message>
     <message>
-      <location filename="../processing/alg_apply_transform.py" line="34" />
+      <location filename="../processing/alg_apply_transform.py" line="35" />
       <source>Transform from semreg:estimatetransform (point cloud → reference), or a corridor correction (corridor.json) from semreg:registercorridor.</source>
       <translation type="unfinished" />
     </message>
     <message>
-      <location filename="../processing/alg_apply_transform.py" line="34" />
+      <location filename="../processing/alg_apply_transform.py" line="35" />
       <source>Transform JSON</source>
       <translation type="unfinished" />
     </message>
     <message>
-      <location filename="../processing/alg_apply_transform.py" line="37" />
+      <location filename="../processing/alg_apply_transform.py" line="38" />
       <source>Added to each input's file name for its registered copy.</source>
       <translation type="unfinished" />
     </message>
     <message>
-      <location filename="../processing/alg_apply_transform.py" line="37" />
+      <location filename="../processing/alg_apply_transform.py" line="38" />
       <source>Name suffix</source>
       <translation type="unfinished" />
     </message>
     <message>
-      <location filename="../processing/alg_apply_transform.py" line="39" />
+      <location filename="../processing/alg_apply_transform.py" line="40" />
       <source>Folder for the registered copies and the PDAL pipeline.</source>
       <translation type="unfinished" />
     </message>
     <message>
-      <location filename="../processing/alg_apply_transform.py" line="39" />
+      <location filename="../processing/alg_apply_transform.py" line="40" />
       <source>Output folder</source>
       <translation type="unfinished" />
     </message>
     <message>
-      <location filename="../processing/alg_apply_transform.py" line="42" />
+      <location filename="../processing/alg_apply_transform.py" line="43" />
       <source>Registered files</source>
       <translation type="unfinished" />
     </message>
     <message>
-      <location filename="../processing/alg_apply_transform.py" line="43" />
+      <location filename="../processing/alg_apply_transform.py" line="44" />
       <source>PDAL 4×4 matrix</source>
       <translation type="unfinished" />
     </message>
@@ -992,7 +992,7 @@
     </message>
     <message>
       <location filename="../processing/alg_register.py" line="62" />
-      <source>The UAV orthophoto the point cloud is registered to.</source>
+      <source>The UAV orthophoto the point cloud is registered to (a GeoTIFF or a VRT of a mosaic): only the window the point cloud can lie on under the offset and rotation limits is read.</source>
       <translation type="unfinished" />
     </message>
     <message>
@@ -1001,182 +1001,182 @@
       <translation type="unfinished" />
     </message>
     <message>
-      <location filename="../processing/alg_register.py" line="64" />
-      <source>One or more LAS/LAZ files of the drive, in the ortho's CRS.</source>
+      <location filename="../processing/alg_register.py" line="66" />
+      <source>One or more LAS/LAZ files of the drive, all in one CRS: the ortho's, or another one whose points are moved into the ortho's CRS with PROJ as they are read (the transform and the registered copies are then in the ortho's CRS).</source>
       <translation type="unfinished" />
     </message>
     <message>
-      <location filename="../processing/alg_register.py" line="64" />
+      <location filename="../processing/alg_register.py" line="66" />
       <source>Point clouds (LAS/LAZ)</source>
       <translation type="unfinished" />
     </message>
     <message>
-      <location filename="../processing/alg_register.py" line="67" />
+      <location filename="../processing/alg_register.py" line="71" />
       <source>The point clouds' CRS, for files that do not carry one (or carry a wrong one).</source>
       <translation type="unfinished" />
     </message>
     <message>
-      <location filename="../processing/alg_register.py" line="67" />
+      <location filename="../processing/alg_register.py" line="71" />
       <source>Point-cloud CRS (override)</source>
       <translation type="unfinished" />
     </message>
     <message>
-      <location filename="../processing/alg_register.py" line="70" />
+      <location filename="../processing/alg_register.py" line="74" />
       <source>Cell size of the intensity raster and of matching. Default: the ortho's pixel size.</source>
       <translation type="unfinished" />
     </message>
     <message>
-      <location filename="../processing/alg_register.py" line="70" />
+      <location filename="../processing/alg_register.py" line="74" />
       <source>Cell size (m)</source>
       <translation type="unfinished" />
     </message>
     <message>
-      <location filename="../processing/alg_register.py" line="73" />
+      <location filename="../processing/alg_register.py" line="77" />
       <source>Folder for every product of the run (created if missing).</source>
       <translation type="unfinished" />
     </message>
     <message>
-      <location filename="../processing/alg_register.py" line="73" />
+      <location filename="../processing/alg_register.py" line="77" />
       <source>Output folder</source>
       <translation type="unfinished" />
     </message>
     <message>
-      <location filename="../processing/alg_register.py" line="75" />
+      <location filename="../processing/alg_register.py" line="79" />
       <source>csf: cloth simulation filter; classification: class 2 of the files; none.</source>
       <translation type="unfinished" />
     </message>
     <message>
-      <location filename="../processing/alg_register.py" line="75" />
+      <location filename="../processing/alg_register.py" line="79" />
       <source>Ground selection</source>
       <translation type="unfinished" />
     </message>
     <message>
-      <location filename="../processing/alg_register.py" line="78" />
+      <location filename="../processing/alg_register.py" line="82" />
       <source>classical: training-free marking extraction; onnx: your YOLO-seg models below.</source>
       <translation type="unfinished" />
     </message>
     <message>
-      <location filename="../processing/alg_register.py" line="78" />
+      <location filename="../processing/alg_register.py" line="82" />
       <source>Segmentation</source>
       <translation type="unfinished" />
     </message>
     <message>
-      <location filename="../processing/alg_register.py" line="83" />
+      <location filename="../processing/alg_register.py" line="87" />
       <source>Ultralytics YOLOv8/YOLO11-seg ONNX export, used when segmentation is 'onnx'.</source>
       <translation type="unfinished" />
     </message>
     <message>
-      <location filename="../processing/alg_register.py" line="86" />
+      <location filename="../processing/alg_register.py" line="90" />
       <source>Maps the models' labels onto the plugin's classes.</source>
       <translation type="unfinished" />
     </message>
     <message>
-      <location filename="../processing/alg_register.py" line="86" />
+      <location filename="../processing/alg_register.py" line="90" />
       <source>Class map (JSON)</source>
       <translation type="unfinished" />
     </message>
     <message>
-      <location filename="../processing/alg_register.py" line="89" />
+      <location filename="../processing/alg_register.py" line="93" />
       <source>Keypoint detector and matcher: XFeat + LighterGlue (fast default), ALIKED + LightGlue (accurate), SIFT/RootSIFT + FLANN (classical baselines).</source>
       <translation type="unfinished" />
     </message>
     <message>
-      <location filename="../processing/alg_register.py" line="89" />
+      <location filename="../processing/alg_register.py" line="93" />
       <source>Matching method</source>
       <translation type="unfinished" />
     </message>
     <message>
-      <location filename="../processing/alg_register.py" line="93" />
+      <location filename="../processing/alg_register.py" line="97" />
       <source>semantic: the marking rasters (the paper's way); original: the rasters themselves.</source>
       <translation type="unfinished" />
     </message>
     <message>
-      <location filename="../processing/alg_register.py" line="93" />
+      <location filename="../processing/alg_register.py" line="97" />
       <source>Match on</source>
       <translation type="unfinished" />
     </message>
     <message>
-      <location filename="../processing/alg_register.py" line="95" />
+      <location filename="../processing/alg_register.py" line="99" />
       <source>Upper bound of the point cloud's shift at the centre of its data. A rotation about that centre (below) moves far points farther: the two are combined over the area, so give each as you know it.</source>
       <translation type="unfinished" />
     </message>
     <message>
-      <location filename="../processing/alg_register.py" line="95" />
+      <location filename="../processing/alg_register.py" line="99" />
       <source>Largest expected offset (m)</source>
       <translation type="unfinished" />
     </message>
     <message>
-      <location filename="../processing/alg_register.py" line="100" />
+      <location filename="../processing/alg_register.py" line="104" />
       <source>Rotations up to this (about the centre of the point cloud's data) are searched over the whole overlap before matching.</source>
       <translation type="unfinished" />
     </message>
     <message>
-      <location filename="../processing/alg_register.py" line="100" />
+      <location filename="../processing/alg_register.py" line="104" />
       <source>Largest rotation (°)</source>
       <translation type="unfinished" />
     </message>
     <message>
-      <location filename="../processing/alg_register.py" line="105" />
+      <location filename="../processing/alg_register.py" line="109" />
       <source>Drop matches on long lines (edge, restriction, no-parking lines).</source>
       <translation type="unfinished" />
     </message>
     <message>
-      <location filename="../processing/alg_register.py" line="105" />
+      <location filename="../processing/alg_register.py" line="109" />
       <source>Drop poor-anchor classes</source>
       <translation type="unfinished" />
     </message>
     <message>
-      <location filename="../processing/alg_register.py" line="108" />
+      <location filename="../processing/alg_register.py" line="112" />
       <source>auto (default; see semreg:estimatetransform): the affine when the matches determine its shear and second scale, else the similarity. Or affine (6 parameters), similarity (4) or translation (2).</source>
       <translation type="unfinished" />
     </message>
     <message>
-      <location filename="../processing/alg_register.py" line="108" />
+      <location filename="../processing/alg_register.py" line="112" />
       <source>Transform model</source>
       <translation type="unfinished" />
     </message>
     <message>
-      <location filename="../processing/alg_register.py" line="113" />
+      <location filename="../processing/alg_register.py" line="117" />
       <source>Largest residual of a kept match. Default: five cells.</source>
       <translation type="unfinished" />
     </message>
     <message>
-      <location filename="../processing/alg_register.py" line="113" />
+      <location filename="../processing/alg_register.py" line="117" />
       <source>RANSAC threshold (m)</source>
       <translation type="unfinished" />
     </message>
     <message>
-      <location filename="../processing/alg_register.py" line="116" />
+      <location filename="../processing/alg_register.py" line="120" />
       <source>Keep a transform the verification doubts (e.g. markings that repeat, or matches on a single marking), after checking it yourself. A failed one is never kept.</source>
       <translation type="unfinished" />
     </message>
     <message>
-      <location filename="../processing/alg_register.py" line="116" />
+      <location filename="../processing/alg_register.py" line="120" />
       <source>Accept a doubtful transform</source>
       <translation type="unfinished" />
     </message>
     <message>
-      <location filename="../processing/alg_register.py" line="120" />
+      <location filename="../processing/alg_register.py" line="124" />
       <source>Control/check points to assess the result on (else the kept matches are used).</source>
       <translation type="unfinished" />
     </message>
     <message>
-      <location filename="../processing/alg_register.py" line="120" />
+      <location filename="../processing/alg_register.py" line="124" />
       <source>Control points</source>
       <translation type="unfinished" />
     </message>
     <message>
-      <location filename="../processing/alg_register.py" line="124" />
+      <location filename="../processing/alg_register.py" line="128" />
       <source>Also write registered copies of the point clouds into &lt;folder&gt;/registered.</source>
       <translation type="unfinished" />
     </message>
     <message>
-      <location filename="../processing/alg_register.py" line="124" />
+      <location filename="../processing/alg_register.py" line="128" />
       <source>Write registered LAZ</source>
       <translation type="unfinished" />
     </message>
     <message>
-      <location filename="../processing/alg_register.py" line="132" />
+      <location filename="../processing/alg_register.py" line="136" />
       <source>Verification verdict</source>
       <translation type="unfinished" />
     </message>
@@ -1184,152 +1184,187 @@
   <context>
     <name>RegisterCorridorAlgorithm</name>
     <message>
-      <location filename="../processing/alg_register_corridor.py" line="26" />
+      <location filename="../processing/alg_register_corridor.py" line="28" />
       <source>Register a whole drive (corridor)</source>
       <translation type="unfinished" />
     </message>
     <message>
-      <location filename="../processing/alg_register_corridor.py" line="27" />
-      <source>Registers a drive whose error drifts along it: the drive is cut into segments by GPS time (or along its main axis when the points carry no time), each segment is registered against the ortho window it touches with the full chain and its verification, and the segments' transforms become one correction that varies linearly in GPS time between segment knots, continuous at every join. Segments that were refused or disagree with their neighbours are bridged from the trusted ones and flagged. Segments run as Dask tasks (a local cluster, or an existing one); a rerun into the same folder skips finished segments. Writes corridor.json, segments.json, corridor_manifest.json, corridor_report.html (the drift plot) and one folder per segment.</source>
+      <location filename="../processing/alg_register_corridor.py" line="29" />
+      <source>Registers a drive whose error drifts along it: the drive is cut into segments by GPS time (or along its main axis when the points carry no time), each segment is registered against the ortho window it touches with the full chain and its verification, and the segments' transforms become one correction that varies linearly in GPS time between segment knots, continuous at every join. Segments that were refused or disagree with their neighbours are bridged from the trusted ones and flagged. Segments run as Dask tasks (a local cluster, or an existing one); a rerun into the same folder skips finished segments. Writes corridor.json, corridor_shift.tif (the correction per place: bands dx and dy in metres, in the ortho's CRS, nodata away from the drive), segments.json, corridor_manifest.json, corridor_report.html (the drift plot) and one folder per segment.</source>
       <translation type="unfinished" />
     </message>
     <message>
-      <location filename="../processing/alg_register_corridor.py" line="41" />
+      <location filename="../processing/alg_register_corridor.py" line="44" />
       <source>The UAV ortho: a GeoTIFF or a VRT over its tiles (only the tiles under a segment are read).</source>
       <translation type="unfinished" />
     </message>
     <message>
-      <location filename="../processing/alg_register_corridor.py" line="41" />
+      <location filename="../processing/alg_register_corridor.py" line="44" />
       <source>Orthophoto (reference)</source>
       <translation type="unfinished" />
     </message>
     <message>
-      <location filename="../processing/alg_register_corridor.py" line="44" />
-      <source>Every LAS/LAZ tile of the drive, in the ortho's CRS.</source>
+      <location filename="../processing/alg_register_corridor.py" line="47" />
+      <source>Every LAS/LAZ tile of the drive, all in one CRS: the ortho's, or another one (a national grid), whose points are then moved into the ortho's CRS with PROJ as they are read; the correction is in the ortho's CRS.</source>
       <translation type="unfinished" />
     </message>
     <message>
-      <location filename="../processing/alg_register_corridor.py" line="44" />
+      <location filename="../processing/alg_register_corridor.py" line="47" />
       <source>Drive tiles (LAS/LAZ)</source>
       <translation type="unfinished" />
     </message>
     <message>
-      <location filename="../processing/alg_register_corridor.py" line="47" />
+      <location filename="../processing/alg_register_corridor.py" line="52" />
+      <source>The tiles' CRS, for files that do not carry one (or carry a wrong one).</source>
+      <translation type="unfinished" />
+    </message>
+    <message>
+      <location filename="../processing/alg_register_corridor.py" line="52" />
+      <source>Point-cloud CRS (override)</source>
+      <translation type="unfinished" />
+    </message>
+    <message>
+      <location filename="../processing/alg_register_corridor.py" line="55" />
       <source>Folder for the corridor products; a rerun into it skips finished segments.</source>
       <translation type="unfinished" />
     </message>
     <message>
-      <location filename="../processing/alg_register_corridor.py" line="47" />
+      <location filename="../processing/alg_register_corridor.py" line="55" />
       <source>Output folder</source>
       <translation type="unfinished" />
     </message>
     <message>
-      <location filename="../processing/alg_register_corridor.py" line="49" />
+      <location filename="../processing/alg_register_corridor.py" line="57" />
       <source>Metres of path per segment: short enough that the error is nearly linear within one, long enough to hold several markings.</source>
       <translation type="unfinished" />
     </message>
     <message>
-      <location filename="../processing/alg_register_corridor.py" line="49" />
+      <location filename="../processing/alg_register_corridor.py" line="57" />
       <source>Segment length (m)</source>
       <translation type="unfinished" />
     </message>
     <message>
-      <location filename="../processing/alg_register_corridor.py" line="53" />
+      <location filename="../processing/alg_register_corridor.py" line="61" />
       <source>Cell size of the intensity rasters and of matching. Default: the ortho's pixel size.</source>
       <translation type="unfinished" />
     </message>
     <message>
-      <location filename="../processing/alg_register_corridor.py" line="53" />
+      <location filename="../processing/alg_register_corridor.py" line="61" />
       <source>Cell size (m)</source>
       <translation type="unfinished" />
     </message>
     <message>
-      <location filename="../processing/alg_register_corridor.py" line="57" />
+      <location filename="../processing/alg_register_corridor.py" line="65" />
       <source>Upper bound of the drive's position error anywhere along it.</source>
       <translation type="unfinished" />
     </message>
     <message>
-      <location filename="../processing/alg_register_corridor.py" line="57" />
+      <location filename="../processing/alg_register_corridor.py" line="65" />
       <source>Largest expected offset (m)</source>
       <translation type="unfinished" />
     </message>
     <message>
-      <location filename="../processing/alg_register_corridor.py" line="60" />
+      <location filename="../processing/alg_register_corridor.py" line="68" />
       <source>Upper bound of a segment's rotation (the heading error) searched before matching.</source>
       <translation type="unfinished" />
     </message>
     <message>
-      <location filename="../processing/alg_register_corridor.py" line="60" />
+      <location filename="../processing/alg_register_corridor.py" line="68" />
       <source>Largest rotation (°)</source>
       <translation type="unfinished" />
     </message>
     <message>
-      <location filename="../processing/alg_register_corridor.py" line="64" />
+      <location filename="../processing/alg_register_corridor.py" line="72" />
       <source>Use segments whose verification is doubtful as they are (else they are bridged from their neighbours and flagged).</source>
       <translation type="unfinished" />
     </message>
     <message>
-      <location filename="../processing/alg_register_corridor.py" line="64" />
+      <location filename="../processing/alg_register_corridor.py" line="72" />
       <source>Trust doubtful segments</source>
       <translation type="unfinished" />
     </message>
     <message>
-      <location filename="../processing/alg_register_corridor.py" line="68" />
+      <location filename="../processing/alg_register_corridor.py" line="76" />
       <source>A segment moving its centre farther than this from what its trusted neighbours say is bridged and flagged.</source>
       <translation type="unfinished" />
     </message>
     <message>
-      <location filename="../processing/alg_register_corridor.py" line="68" />
+      <location filename="../processing/alg_register_corridor.py" line="76" />
       <source>Largest disagreement with neighbours (m)</source>
       <translation type="unfinished" />
     </message>
     <message>
-      <location filename="../processing/alg_register_corridor.py" line="73" />
+      <location filename="../processing/alg_register_corridor.py" line="81" />
       <source>auto: Dask when it is installed, else one segment after the other; dask; sequential.</source>
       <translation type="unfinished" />
     </message>
     <message>
-      <location filename="../processing/alg_register_corridor.py" line="73" />
+      <location filename="../processing/alg_register_corridor.py" line="81" />
       <source>Engine</source>
       <translation type="unfinished" />
     </message>
     <message>
-      <location filename="../processing/alg_register_corridor.py" line="77" />
+      <location filename="../processing/alg_register_corridor.py" line="85" />
       <source>Worker processes of the local cluster (one thread each); 0: the machine's cores.</source>
       <translation type="unfinished" />
     </message>
     <message>
-      <location filename="../processing/alg_register_corridor.py" line="77" />
+      <location filename="../processing/alg_register_corridor.py" line="85" />
       <source>Dask workers</source>
       <translation type="unfinished" />
     </message>
     <message>
-      <location filename="../processing/alg_register_corridor.py" line="80" />
+      <location filename="../processing/alg_register_corridor.py" line="88" />
       <source>Address of an existing Dask scheduler (e.g. tcp://10.0.0.5:8786) to run the segments on instead of a local cluster; its workers must reach the files.</source>
       <translation type="unfinished" />
     </message>
     <message>
-      <location filename="../processing/alg_register_corridor.py" line="80" />
+      <location filename="../processing/alg_register_corridor.py" line="88" />
       <source>Dask scheduler address</source>
       <translation type="unfinished" />
     </message>
     <message>
-      <location filename="../processing/alg_register_corridor.py" line="84" />
+      <location filename="../processing/alg_register_corridor.py" line="92" />
       <source>Also write corrected copies of the tiles into ‹folder›/registered.</source>
       <translation type="unfinished" />
     </message>
     <message>
-      <location filename="../processing/alg_register_corridor.py" line="84" />
+      <location filename="../processing/alg_register_corridor.py" line="92" />
       <source>Write corrected LAZ</source>
       <translation type="unfinished" />
     </message>
     <message>
       <location filename="../processing/alg_register_corridor.py" line="95" />
+      <source>Cell size of corridor_shift.tif, the correction per place (the correction changes over tens of metres, so a metre is plenty).</source>
+      <translation type="unfinished" />
+    </message>
+    <message>
+      <location filename="../processing/alg_register_corridor.py" line="95" />
+      <source>Shift field cell size (m)</source>
+      <translation type="unfinished" />
+    </message>
+    <message>
+      <location filename="../processing/alg_register_corridor.py" line="99" />
+      <source>How far either side of the drive's path the shift field has values; farther cells are nodata.</source>
+      <translation type="unfinished" />
+    </message>
+    <message>
+      <location filename="../processing/alg_register_corridor.py" line="99" />
+      <source>Shift field reach (m)</source>
+      <translation type="unfinished" />
+    </message>
+    <message>
+      <location filename="../processing/alg_register_corridor.py" line="109" />
+      <source>Correction as a shift field</source>
+      <translation type="unfinished" />
+    </message>
+    <message>
+      <location filename="../processing/alg_register_corridor.py" line="113" />
       <source>Flagged segments</source>
       <translation type="unfinished" />
     </message>
     <message>
-      <location filename="../processing/alg_register_corridor.py" line="97" />
+      <location filename="../processing/alg_register_corridor.py" line="115" />
       <source>Corrected tiles</source>
       <translation type="unfinished" />
     </message>

@@ -16,7 +16,6 @@ from ..core.errors import SemregError
 from ..core.progress import Progress
 from ..installer.deps import problem_text, problems
 from .labels import option_label
-from .qgis_io import crs_strings
 
 HELP_URL = "https://github.com/semantic-registration/semantic_registration#readme"
 
@@ -112,6 +111,8 @@ class SemregAlgorithm(QgsProcessingAlgorithm):
         """WKT of an optional CRS parameter, or None when it is not set."""
         if parameters.get(name) in (None, ""):
             return None
+        from .qgis_io import crs_strings   # needs the plugin's packages; the base must not
+
         crs = self.parameterAsCrs(parameters, name, context)
         return crs_strings(crs)[1] if crs.isValid() else None
 

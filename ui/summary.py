@@ -11,7 +11,7 @@ from collections import Counter
 from qgis.core import QgsFeatureRequest, QgsRasterLayer, QgsVectorLayer
 
 from ..core.transform import read_transform_json
-from ..core.verify import ALIGNMENT, SOURCES
+from ..core.report import SOURCES
 from .stages import files
 
 
@@ -99,7 +99,7 @@ def summary_rows(s):
                                               sorted(s["rejected_by_reason"].items()))))
     if "transform" in s:
         t = s["transform"]
-        alone = (t["verification"] or {}).get("source") == ALIGNMENT
+        alone = (t["verification"] or {}).get("source") == "alignment"
         rows.append(("Window RMSE" if alone else "Match RMSE",
                      f"{_cm(t['rmse_2d'])} ({t['n']} {'windows' if alone else 'matches'})"))
         rows.append(("Correction", f"shift {t['shift'][0]:+.3f}, {t['shift'][1]:+.3f} m · "

@@ -10,6 +10,7 @@ from osgeo import gdal
 
 from semantic_registration.core.controlpoints import read_gpkg
 from semantic_registration.core.errors import CrsError, InputError, OverlapError, RefusedError
+from semantic_registration.core.match.overlap import EDGE_MARGIN
 from semantic_registration.core.pipeline import FILES, WINDOW_PAD, RegisterParams, register
 from semantic_registration.core.synthetic.evaluate import run_errors
 from semantic_registration.core.synthetic.scene import SceneParams, generate_scene
@@ -75,7 +76,8 @@ def test_a_small_cloud_in_a_large_ortho_reads_only_the_window_around_it(test_sce
     size = gdal.Info(big, format="json")["size"]
     with laspy.open(test_scene["pointcloud"]) as reader:
         (x0, y0), (x1, y1) = reader.header.mins[:2], reader.header.maxs[:2]
-    reach = np.hypot(x1 - x0, y1 - y0) / 2 + params.max_offset + WINDOW_PAD + g[1]
+    reach = np.hypot(x1 - x0, y1 - y0) / 2 + params.max_offset * (1 + EDGE_MARGIN) + \
+        WINDOW_PAD + g[1]
     mx, my = (x0 + x1) / 2, (y0 + y1) / 2
     for key in ("ortho_semantic", "intensity"):
         sem = gdal.Open(paths[key])
