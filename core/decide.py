@@ -70,8 +70,10 @@ def decide(kept, alignment, sides, *, model, refine=True, coverage=None, cell=No
         if alone.refinement["applied"]:
             tries.append(alone)
         elif too_few:
+            r = alone.refinement
             raise RefusedError(f"{too_few}. Nor does the alignment of the whole overlap hold "
-                               f"on its own: {alone.refinement['note']}") from None
+                               f"on its own: {r['aligned']} of the {r['with_markings']} windows "
+                               "with markings on both sides align under it") from None
     if not tries:
         raise too_few
     chosen = min(tries, key=lambda t: RANK[t.verification["verdict"]])
