@@ -11,11 +11,10 @@ verification block says which source it came from and what the other one found.
 """
 from dataclasses import dataclass, replace
 
-import numpy as np
-
 from .errors import RefusedError
 from .estimate import fit_transform
-from .match.refine import alignment_fit, refine_fit, rival_refiner, window_matches
+from .match.refine import (alignment_fit, refine_fit, residuals_under, rival_refiner,
+                           window_matches)
 from .progress import NO_PROGRESS
 from .verify import ALIGNMENT, DOUBTFUL, FAILED, MATCHES, OK, verify
 
@@ -98,8 +97,8 @@ def _refined_try(source, fit, kept, alignment, sides, coverage, cell, refine, st
     pairs = window_matches(rival(fit.transform)[0])
     if not len(pairs):
         return Decision(fit, refinement, verification, kept)
-    residuals = np.column_stack(fit.transform.apply(*pairs.src.T)) - pairs.dst
-    return Decision(replace(fit, residuals=residuals), refinement, verification, pairs)
+    return Decision(replace(fit, residuals=residuals_under(fit.transform, pairs)), refinement,
+                    verification, pairs)
 
 
 def _said(decision):

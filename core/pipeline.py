@@ -179,10 +179,10 @@ def _stages(ortho, window, ortho_grid, pointclouds, folder, params, paths, run, 
     matches.reason, matches.residual = result.reason, result.residual
     crs_wkt = ortho_grid.crs_wkt
     write_matches(paths["matches"], matches, crs_wkt)
-    write_matches(paths["kept"], matches.subset(result.kept), crs_wkt)
+    kept = matches.subset(result.kept)
+    write_matches(paths["kept"], kept, crs_wkt)
     write_matches(paths["rejected"], matches.subset(~result.kept), crs_wkt)
     run.summaries["filter"] = result.counts
-    kept = matches.subset(result.kept)
     semantic = (paths["ortho_semantic"], paths["intensity_semantic"])
     decision = decide(kept, alignment, semantic, model=params.model, refine=params.refine,
                       coverage=paths["intensity"], cell=cell,

@@ -8,7 +8,8 @@ So a transform is checked against
   it (overlap.OverlapSearch.score), against the best alignment the whole-overlap search found;
 - the search: how far the transform departs from that best alignment, and whether another,
   distinct hypothesis explains the markings almost as well (ambiguity);
-- the matches' support: on how many distinct markings and classes the kept matches lie;
+- the support: on how many distinct markings the windows that align under it lie (when it
+  was refined on them), else the kept matches;
 - the refinement: how many of the windows with markings on both sides align under it and
   how many show the same paint displaced (windows where the two segmentations differ say
   nothing either way), and,
@@ -34,7 +35,7 @@ CONTRARY = 1.05          # a group prefers the alternative by this much: the gro
 MIN_EVIDENCE = 0.2        # a group whose markings agree less under the best says nothing
 FAIL_RELATIVE = 0.8       # the transform explains the markings this much worse than the best
 DOUBT_AGREEMENT = 0.3     # the markings agree this poorly under it
-MIN_MARKINGS = 2          # distinct markings that must hold kept matches
+MIN_MARKINGS = 2          # distinct markings that must hold aligned windows or kept matches
 MATCHES_PER_MARKING = 2
 MARKING_GAP = 0.6         # m: paint closer than this is one marking (a crossing's stripes)
 MAX_SCALE_ERROR = 0.006   # both rasters are georeferenced: a scale off by more is a false fit

@@ -115,7 +115,7 @@ def _refit_on_windows(fit, matches, sides, windows, progress, max_shift=MAX_SHIF
     if not rounds:
         return (*_not_refined(fit, summary, min_windows), pairs)
     t = current.transform
-    residuals = np.column_stack(t.apply(matches.src[:, 0], matches.src[:, 1])) - matches.dst
+    residuals = residuals_under(t, matches)
     summary.update(applied=True, rounds=rounds, model=current.model,
                    change=_largest_change(fit.transform, t, matches.src if len(matches) else src))
     selection = fit.selection and {**fit.selection, "refined": chosen}
@@ -162,7 +162,7 @@ class Rival:
         say nothing of the transform; displaced ones speak against it."""
         pairs = window_pairs(*self.sides, transform, max_shift=REACH, **self.windows)
         cell = pairs.summary["cell_size"]
-        off = np.hypot(*(np.column_stack(transform.apply(*pairs.src.T)) - pairs.dst).T) / cell
+        off = np.hypot(*residuals_under(transform, pairs).T) / cell
         aligned = int(np.sum(off <= MAX_SHIFT))
         return {"windows": pairs.summary["windows"],
                 "with_markings": pairs.summary["with_markings"], "aligned": aligned,
@@ -207,7 +207,7 @@ def _polished(fit, matches, search):
     t = _grid_fit(polished, search, fit.model).transform
     if search.score(t)["overall"] < search.score(fit.transform)["overall"]:
         return fit
-    residuals = np.column_stack(t.apply(*matches.src.T)) - matches.dst
+    residuals = residuals_under(t, matches)
     return replace(fit, transform=t, residuals=residuals)
 
 
@@ -217,10 +217,15 @@ def alignment_fit(alignment, matches, model):
     `matches`: the start of a refinement that does not depend on the matches."""
     auto = model == AUTO
     fit = _grid_fit(alignment.transform, alignment.search, "similarity" if auto else model)
-    residuals = np.column_stack(fit.transform.apply(*matches.src.T)) - matches.dst
+    residuals = residuals_under(fit.transform, matches)
     selection = auto and {"chosen": "similarity", "rule": "the alignment is a similarity; "
                           "the refinement's windows choose"}
     return replace(fit, residuals=residuals, selection=selection or None)
+
+
+def residuals_under(transform, pairs):
+    """(n, 2) transform(src) − dst of Matches or WindowPairs."""
+    return np.column_stack(transform.apply(*pairs.src.T)) - pairs.dst
 
 
 def _grid_fit(transform, search, model):
