@@ -34,7 +34,7 @@ DOUBT_AMBIGUITY = 0.9     # ... almost as well
 CONTRARY = 1.05          # a group prefers the alternative by this much: the groups disagree
 MIN_EVIDENCE = 0.2        # a group whose markings agree less under the best says nothing
 FAIL_RELATIVE = 0.8       # the transform explains the markings this much worse than the best
-DOUBT_AGREEMENT = 0.3     # the markings agree this poorly under it
+DOUBT_AGREEMENT = 0.3     # the markings agree this poorly under it, by class and as paint
 MIN_MARKINGS = 2          # distinct markings that must hold aligned windows or kept matches
 MATCHES_PER_MARKING = 2
 MARKING_GAP = 0.6         # m: paint closer than this is one marking (a crossing's stripes)
@@ -87,7 +87,8 @@ def verify(transform, alignment, kept, refinement=None, rival=None, source=MATCH
              "support": support(kept, search, labels),
              "window_support": window_support(mine[0], search, labels) if mine and refined
              else None,
-             "areas": rival.agreement(transform) if rival else None,
+             "areas": rival.agreement(transform, mine[0].marked if mine else None)
+             if rival else None,
              "search": alignment.summary()}
     failed, doubts = _judge(block)
     verdict = FAILED if failed else DOUBTFUL if doubts else OK
@@ -139,9 +140,14 @@ def _judge(b):
                           f"{max(amb['by_group'], key=amb['by_group'].get)} prefer another "
                           f"alignment {amb['distance_m']:.2f} m / {amb['rotation_deg']:.2f}° "
                           "away")
-    if agreement < DOUBT_AGREEMENT:
+    # the two segmentations may class a marking differently (a group at 0 whose paint lies
+    # on the other sensor's), or one may mark paint the other does not: the markings agree
+    # poorly only when neither their groups nor their paint lie on one another
+    paint = b["agreement"].get(ALL, agreement)
+    if max(agreement, paint) < DOUBT_AGREEMENT:
         doubts.append(f"the markings of the two sensors agree poorly under the transform "
-                      f"(normalised correlation {agreement:.2f})")
+                      f"(normalised correlation {agreement:.2f} by group, {paint:.2f} as "
+                      "paint)")
     doubts += _support_doubts(b)
     a = b["areas"]
     if a and a["with_markings"] >= 4 and a["displaced"] >= a["aligned"]:

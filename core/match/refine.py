@@ -155,12 +155,15 @@ class Rival:
                             information=pairs.information[:0])
         return pairs, refined.transform
 
-    def agreement(self, transform):
+    def agreement(self, transform, visit=None):
         """How the windows with markings on both sides meet under `transform`: `aligned`
         within MAX_SHIFT cells, `displaced` (the same paint, correlated farther off, up to
         REACH cells), the rest unlike (the two segmentations differ there). Unlike windows
-        say nothing of the transform; displaced ones speak against it."""
-        pairs = window_pairs(*self.sides, transform, max_shift=REACH, **self.windows)
+        say nothing of the transform; displaced ones speak against it. visit: the indices of
+        the windows with markings, when a pass under (nearly) this transform found them
+        already; the others are not looked at again."""
+        pairs = window_pairs(*self.sides, transform, max_shift=REACH, visit=visit,
+                             **self.windows)
         cell = pairs.summary["cell_size"]
         off = np.hypot(*residuals_under(transform, pairs).T) / cell
         aligned = int(np.sum(off <= MAX_SHIFT))

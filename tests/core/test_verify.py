@@ -16,8 +16,8 @@ from semantic_registration.core.transform import Affine
 from semantic_registration.core.estimate import fit_transform
 from semantic_registration.core.match.refine import refine_fit, rival_refiner
 from semantic_registration.core.decide import decide
-from semantic_registration.core.verify import (DECISIVE, FAILED, OK, RIVAL_SHARE, _only,
-                                               require_accepted, verify)
+from semantic_registration.core.verify import (DECISIVE, FAILED, OK, RIVAL_SHARE, _judge,
+                                               _only, require_accepted, verify)
 from semantic_registration.core.vector_io import write_layer
 from semantic_registration.tests.core.match_scenes import burn_markings, make_pair
 
@@ -75,6 +75,22 @@ def test_the_truth_is_verified_ok(pair, alignment):
     assert v["departure_m"] < v["tolerance_m"] and v["support"]["markings"] >= 2
     assert v["agreement"]["overall"] >= 0.8 * v["best_alignment_agreement"]
     require_accepted(v, accept_doubtful=False)
+
+
+@pytest.mark.parametrize("by_group, as_paint, poor", [(0.2, 0.45, False), (0.45, 0.2, False),
+                                                     (0.25, 0.2, True)])
+def test_markings_agree_poorly_only_by_group_and_as_paint(pair, alignment, by_group, as_paint,
+                                                          poor):
+    """The two segmentations may class a marking differently (its group correlates at 0
+    while its paint lies on the other sensor's), or one may mark paint the other has not:
+    either alone is no doubt, both are."""
+    truth = pair["truth_affine"]
+    block = verify(truth, alignment, _matches(truth, pair))
+    block["agreement"] = {**block["agreement"], "overall": by_group, "all paint": as_paint}
+    block["best_alignment_agreement"] = by_group      # the best alignment agrees no better
+    failed, doubts = _judge(block)
+    assert any("agree poorly" in r for r in doubts) == poor, doubts
+    assert not failed
 
 
 @pytest.mark.parametrize("wrong", [Affine(e=0.9), Affine.similarity(1.0, 1.0)],
