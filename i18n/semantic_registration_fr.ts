@@ -834,7 +834,7 @@
     </message>
     <message>
       <location filename="../processing/alg_rasterize.py" line="26" />
-      <source>Stage 1. Turns one or many LAS/LAZ files (a drive split into tiles) into a ground intensity GeoTIFF: ground points are selected (cloth simulation filter, the file's class 2, or all points), their intensity is gridded (mean, max or median per cell), narrow holes are filled by linear (TIN) interpolation, and a maximum filter makes markings crisp. Band 2 holds the ground points per cell. Given a reference raster (the ortho), the grid takes its cell size and is snapped to its pixels over the overlap. Points stream in chunks and the raster is written by tile, so long drives fit in bounded memory.</source>
+      <source>Stage 1. Turns one or many LAS/LAZ files (a drive split into tiles) into a ground intensity GeoTIFF: ground points are selected (cloth simulation filter, the file's class 2, or all points), their intensity is gridded (mean, max or median per cell), narrow holes are filled by linear (TIN) interpolation, and a maximum filter makes markings crisp. Band 2 holds the ground points per cell. Given a reference raster (the ortho), the grid takes its cell size and is snapped to its pixels over the overlap (the points moved into its CRS when theirs differs). Points stream in chunks and the raster is written by tile, so long drives fit in bounded memory.</source>
       <translation type="unfinished" />
     </message>
     <message>
@@ -849,7 +849,7 @@
     </message>
     <message>
       <location filename="../processing/alg_rasterize.py" line="41" />
-      <source>The output grid snaps to this raster's pixels and takes its cell size (unless a cell size is given). Must be in the point clouds' CRS and overlap them.</source>
+      <source>The output grid snaps to this raster's pixels and takes its cell size (unless a cell size is given). Must overlap the point clouds. In another CRS than theirs (a national grid against the drone's UTM), the points are moved into its CRS with PROJ as they are read, and the output is in its CRS, as semreg:register does.</source>
       <translation type="unfinished" />
     </message>
     <message>
@@ -858,122 +858,122 @@
       <translation type="unfinished" />
     </message>
     <message>
-      <location filename="../processing/alg_rasterize.py" line="45" />
+      <location filename="../processing/alg_rasterize.py" line="48" />
       <source>Output cell size in map units. Default: the reference raster's pixel size.</source>
       <translation type="unfinished" />
     </message>
     <message>
-      <location filename="../processing/alg_rasterize.py" line="45" />
+      <location filename="../processing/alg_rasterize.py" line="48" />
       <source>Cell size (m)</source>
       <translation type="unfinished" />
     </message>
     <message>
-      <location filename="../processing/alg_rasterize.py" line="48" />
+      <location filename="../processing/alg_rasterize.py" line="51" />
       <source>Output extent when no reference is given. Default: the point clouds' bounds.</source>
       <translation type="unfinished" />
     </message>
     <message>
-      <location filename="../processing/alg_rasterize.py" line="48" />
+      <location filename="../processing/alg_rasterize.py" line="51" />
       <source>Extent</source>
       <translation type="unfinished" />
     </message>
     <message>
-      <location filename="../processing/alg_rasterize.py" line="50" />
+      <location filename="../processing/alg_rasterize.py" line="53" />
       <source>CRS of the point clouds when their files carry none (or carry a wrong one).</source>
       <translation type="unfinished" />
     </message>
     <message>
-      <location filename="../processing/alg_rasterize.py" line="50" />
+      <location filename="../processing/alg_rasterize.py" line="53" />
       <source>Override CRS</source>
       <translation type="unfinished" />
     </message>
     <message>
-      <location filename="../processing/alg_rasterize.py" line="52" />
+      <location filename="../processing/alg_rasterize.py" line="55" />
       <source>csf: cloth simulation filter (the paper's; works on unclassified drives); classification: the files' ASPRS class 2; none: every point.</source>
       <translation type="unfinished" />
     </message>
     <message>
-      <location filename="../processing/alg_rasterize.py" line="52" />
+      <location filename="../processing/alg_rasterize.py" line="55" />
       <source>Ground selection</source>
       <translation type="unfinished" />
     </message>
     <message>
-      <location filename="../processing/alg_rasterize.py" line="56" />
+      <location filename="../processing/alg_rasterize.py" line="59" />
       <source>Distance between the cloth's nodes.</source>
       <translation type="unfinished" />
     </message>
     <message>
-      <location filename="../processing/alg_rasterize.py" line="56" />
+      <location filename="../processing/alg_rasterize.py" line="59" />
       <source>CSF cloth resolution (m)</source>
       <translation type="unfinished" />
     </message>
     <message>
-      <location filename="../processing/alg_rasterize.py" line="59" />
+      <location filename="../processing/alg_rasterize.py" line="62" />
       <source>1 for steep terrain … 3 for flat roads.</source>
       <translation type="unfinished" />
     </message>
     <message>
-      <location filename="../processing/alg_rasterize.py" line="59" />
+      <location filename="../processing/alg_rasterize.py" line="62" />
       <source>CSF rigidness</source>
       <translation type="unfinished" />
     </message>
     <message>
-      <location filename="../processing/alg_rasterize.py" line="62" />
+      <location filename="../processing/alg_rasterize.py" line="65" />
       <source>Points this close to the cloth count as ground (kerbs are about 0.15 m).</source>
       <translation type="unfinished" />
     </message>
     <message>
-      <location filename="../processing/alg_rasterize.py" line="62" />
+      <location filename="../processing/alg_rasterize.py" line="65" />
       <source>CSF ground threshold (m)</source>
       <translation type="unfinished" />
     </message>
     <message>
-      <location filename="../processing/alg_rasterize.py" line="66" />
+      <location filename="../processing/alg_rasterize.py" line="69" />
       <source>Intensity of a cell from its ground points: mean, max or median.</source>
       <translation type="unfinished" />
     </message>
     <message>
-      <location filename="../processing/alg_rasterize.py" line="66" />
+      <location filename="../processing/alg_rasterize.py" line="69" />
       <source>Cell value</source>
       <translation type="unfinished" />
     </message>
     <message>
-      <location filename="../processing/alg_rasterize.py" line="69" />
+      <location filename="../processing/alg_rasterize.py" line="72" />
       <source>Holes up to this width are filled by TIN interpolation; wider ones stay nodata.</source>
       <translation type="unfinished" />
     </message>
     <message>
-      <location filename="../processing/alg_rasterize.py" line="69" />
+      <location filename="../processing/alg_rasterize.py" line="72" />
       <source>Largest gap filled (cells)</source>
       <translation type="unfinished" />
     </message>
     <message>
-      <location filename="../processing/alg_rasterize.py" line="72" />
+      <location filename="../processing/alg_rasterize.py" line="75" />
       <source>none keeps intensity as float; uint8/uint16 stretch 2–98 % to that type.</source>
       <translation type="unfinished" />
     </message>
     <message>
-      <location filename="../processing/alg_rasterize.py" line="72" />
+      <location filename="../processing/alg_rasterize.py" line="75" />
       <source>Normalise</source>
       <translation type="unfinished" />
     </message>
     <message>
-      <location filename="../processing/alg_rasterize.py" line="75" />
+      <location filename="../processing/alg_rasterize.py" line="78" />
       <source>Size of the maximum filter that makes markings crisp (odd; 0 or 1 for none).</source>
       <translation type="unfinished" />
     </message>
     <message>
-      <location filename="../processing/alg_rasterize.py" line="75" />
+      <location filename="../processing/alg_rasterize.py" line="78" />
       <source>Maximum filter (px)</source>
       <translation type="unfinished" />
     </message>
     <message>
-      <location filename="../processing/alg_rasterize.py" line="78" />
+      <location filename="../processing/alg_rasterize.py" line="81" />
       <source>GeoTIFF: band 1 intensity, band 2 ground points per cell.</source>
       <translation type="unfinished" />
     </message>
     <message>
-      <location filename="../processing/alg_rasterize.py" line="78" />
+      <location filename="../processing/alg_rasterize.py" line="81" />
       <source>Intensity raster</source>
       <translation type="unfinished" />
     </message>

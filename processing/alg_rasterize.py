@@ -29,7 +29,7 @@ class RasterizePointCloudAlgorithm(SemregAlgorithm):
             "per cell), narrow holes are filled by linear (TIN) interpolation, and a maximum "
             "filter makes markings crisp. Band 2 holds the ground points per cell. Given a "
             "reference raster (the ortho), the grid takes its cell size and is snapped to its "
-            "pixels over the overlap. Points stream in chunks and the raster is written by "
+            "pixels over the overlap (the points moved into its CRS when theirs differs). Points stream in chunks and the raster is written by "
             "tile, so long drives fit in bounded memory.")
 
     def initAlgorithm(self, config=None):  # noqa: N802 (QGIS API name)
@@ -41,7 +41,10 @@ class RasterizePointCloudAlgorithm(SemregAlgorithm):
         p(QgsProcessingParameterRasterLayer("REFERENCE", self.tr("Reference raster (ortho)"),
                                             optional=True),
           "The output grid snaps to this raster's pixels and takes its cell size (unless a "
-          "cell size is given). Must be in the point clouds' CRS and overlap them.")
+          "cell size is given). Must overlap the point clouds. In another CRS than theirs "
+          "(a national grid against the drone's UTM), the points are moved into its CRS "
+          "with PROJ as they are read, and the output is in its CRS, as semreg:register "
+          "does.")
         p(QgsProcessingParameterNumber("CELL_SIZE", self.tr("Cell size (m)"), Number.Double,
                                        optional=True, minValue=0.001),
           "Output cell size in map units. Default: the reference raster's pixel size.")
@@ -105,7 +108,7 @@ class RasterizePointCloudAlgorithm(SemregAlgorithm):
             max_gap=self.parameterAsDouble(parameters, "MAX_GAP", context),
             normalize=NORMALIZE[self.parameterAsEnum(parameters, "NORMALIZE", context)],
             max_filter=self.parameterAsInt(parameters, "MAX_FILTER", context),
-            progress=progress_for(feedback))
+            reproject=True, progress=progress_for(feedback))
         feedback.pushInfo(f"{summary.get('ground_points')} ground points of "
                           f"{summary.get('points_read')} on a {summary['grid']} grid")
         out = {"OUTPUT": output}
