@@ -291,6 +291,8 @@ def _align_window(sides, data, grid, to_target, cell, max_shift):
     window has too few markings; () when the alignment is not believable."""
     ref_view, tgt_view = View(grid), View(grid, to_target)
     a = sides[0].render(ref_view)[0].astype(np.float32)
+    if np.mean(a > 127) < MIN_MARKING_SHARE:     # most windows: looked no further
+        return None
     b = sides[1].render(tgt_view)[0].astype(np.float32)
     mask = _covered(data, tgt_view, cell) if data else np.ones(a.shape, np.uint8)
     if min(np.mean((a > 127) & (mask > 0)), np.mean(b > 127)) < MIN_MARKING_SHARE:
