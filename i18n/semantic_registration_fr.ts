@@ -838,142 +838,142 @@
       <translation type="unfinished" />
     </message>
     <message>
-      <location filename="../processing/alg_rasterize.py" line="38" />
+      <location filename="../processing/alg_rasterize.py" line="39" />
       <source>One or more LAS/LAZ files of the drive; any LAS version and point format.</source>
       <translation type="unfinished" />
     </message>
     <message>
-      <location filename="../processing/alg_rasterize.py" line="38" />
+      <location filename="../processing/alg_rasterize.py" line="39" />
       <source>Point clouds (LAS/LAZ)</source>
       <translation type="unfinished" />
     </message>
     <message>
-      <location filename="../processing/alg_rasterize.py" line="41" />
+      <location filename="../processing/alg_rasterize.py" line="42" />
       <source>The output grid snaps to this raster's pixels and takes its cell size (unless a cell size is given). Must overlap the point clouds. In another CRS than theirs (a national grid against the drone's UTM), the points are moved into its CRS with PROJ as they are read, and the output is in its CRS, as semreg:register does.</source>
       <translation type="unfinished" />
     </message>
     <message>
-      <location filename="../processing/alg_rasterize.py" line="41" />
+      <location filename="../processing/alg_rasterize.py" line="42" />
       <source>Reference raster (ortho)</source>
       <translation type="unfinished" />
     </message>
     <message>
-      <location filename="../processing/alg_rasterize.py" line="48" />
+      <location filename="../processing/alg_rasterize.py" line="49" />
       <source>Output cell size in map units. Default: the reference raster's pixel size.</source>
       <translation type="unfinished" />
     </message>
     <message>
-      <location filename="../processing/alg_rasterize.py" line="48" />
+      <location filename="../processing/alg_rasterize.py" line="49" />
       <source>Cell size (m)</source>
       <translation type="unfinished" />
     </message>
     <message>
-      <location filename="../processing/alg_rasterize.py" line="51" />
+      <location filename="../processing/alg_rasterize.py" line="52" />
       <source>Output extent when no reference is given. Default: the point clouds' bounds.</source>
       <translation type="unfinished" />
     </message>
     <message>
-      <location filename="../processing/alg_rasterize.py" line="51" />
+      <location filename="../processing/alg_rasterize.py" line="52" />
       <source>Extent</source>
       <translation type="unfinished" />
     </message>
     <message>
-      <location filename="../processing/alg_rasterize.py" line="53" />
+      <location filename="../processing/alg_rasterize.py" line="54" />
       <source>CRS of the point clouds when their files carry none (or carry a wrong one).</source>
       <translation type="unfinished" />
     </message>
     <message>
-      <location filename="../processing/alg_rasterize.py" line="53" />
+      <location filename="../processing/alg_rasterize.py" line="54" />
       <source>Override CRS</source>
       <translation type="unfinished" />
     </message>
     <message>
-      <location filename="../processing/alg_rasterize.py" line="55" />
+      <location filename="../processing/alg_rasterize.py" line="56" />
       <source>csf: cloth simulation filter (the paper's; works on unclassified drives); classification: the files' ASPRS class 2; none: every point.</source>
       <translation type="unfinished" />
     </message>
     <message>
-      <location filename="../processing/alg_rasterize.py" line="55" />
+      <location filename="../processing/alg_rasterize.py" line="56" />
       <source>Ground selection</source>
       <translation type="unfinished" />
     </message>
     <message>
-      <location filename="../processing/alg_rasterize.py" line="59" />
+      <location filename="../processing/alg_rasterize.py" line="60" />
       <source>Distance between the cloth's nodes.</source>
       <translation type="unfinished" />
     </message>
     <message>
-      <location filename="../processing/alg_rasterize.py" line="59" />
+      <location filename="../processing/alg_rasterize.py" line="60" />
       <source>CSF cloth resolution (m)</source>
       <translation type="unfinished" />
     </message>
     <message>
-      <location filename="../processing/alg_rasterize.py" line="62" />
+      <location filename="../processing/alg_rasterize.py" line="63" />
       <source>1 for steep terrain … 3 for flat roads.</source>
       <translation type="unfinished" />
     </message>
     <message>
-      <location filename="../processing/alg_rasterize.py" line="62" />
+      <location filename="../processing/alg_rasterize.py" line="63" />
       <source>CSF rigidness</source>
       <translation type="unfinished" />
     </message>
     <message>
-      <location filename="../processing/alg_rasterize.py" line="65" />
+      <location filename="../processing/alg_rasterize.py" line="66" />
       <source>Points this close to the cloth count as ground (kerbs are about 0.15 m).</source>
       <translation type="unfinished" />
     </message>
     <message>
-      <location filename="../processing/alg_rasterize.py" line="65" />
+      <location filename="../processing/alg_rasterize.py" line="66" />
       <source>CSF ground threshold (m)</source>
       <translation type="unfinished" />
     </message>
     <message>
-      <location filename="../processing/alg_rasterize.py" line="69" />
+      <location filename="../processing/alg_rasterize.py" line="70" />
       <source>Intensity of a cell from its ground points: mean, max or median.</source>
       <translation type="unfinished" />
     </message>
     <message>
-      <location filename="../processing/alg_rasterize.py" line="69" />
+      <location filename="../processing/alg_rasterize.py" line="70" />
       <source>Cell value</source>
       <translation type="unfinished" />
     </message>
     <message>
-      <location filename="../processing/alg_rasterize.py" line="72" />
+      <location filename="../processing/alg_rasterize.py" line="73" />
       <source>Holes up to this width are filled by TIN interpolation; wider ones stay nodata.</source>
       <translation type="unfinished" />
     </message>
     <message>
-      <location filename="../processing/alg_rasterize.py" line="72" />
+      <location filename="../processing/alg_rasterize.py" line="73" />
       <source>Largest gap filled (cells)</source>
       <translation type="unfinished" />
     </message>
     <message>
-      <location filename="../processing/alg_rasterize.py" line="75" />
+      <location filename="../processing/alg_rasterize.py" line="76" />
       <source>none keeps intensity as float; uint8/uint16 stretch 2–98 % to that type.</source>
       <translation type="unfinished" />
     </message>
     <message>
-      <location filename="../processing/alg_rasterize.py" line="75" />
+      <location filename="../processing/alg_rasterize.py" line="76" />
       <source>Normalise</source>
       <translation type="unfinished" />
     </message>
     <message>
-      <location filename="../processing/alg_rasterize.py" line="78" />
+      <location filename="../processing/alg_rasterize.py" line="79" />
       <source>Size of the maximum filter that makes markings crisp (odd; 0 or 1 for none).</source>
       <translation type="unfinished" />
     </message>
     <message>
-      <location filename="../processing/alg_rasterize.py" line="78" />
+      <location filename="../processing/alg_rasterize.py" line="79" />
       <source>Maximum filter (px)</source>
       <translation type="unfinished" />
     </message>
     <message>
-      <location filename="../processing/alg_rasterize.py" line="81" />
+      <location filename="../processing/alg_rasterize.py" line="82" />
       <source>GeoTIFF: band 1 intensity, band 2 ground points per cell.</source>
       <translation type="unfinished" />
     </message>
     <message>
-      <location filename="../processing/alg_rasterize.py" line="81" />
+      <location filename="../processing/alg_rasterize.py" line="82" />
       <source>Intensity raster</source>
       <translation type="unfinished" />
     </message>

@@ -29,8 +29,9 @@ class RasterizePointCloudAlgorithm(SemregAlgorithm):
             "per cell), narrow holes are filled by linear (TIN) interpolation, and a maximum "
             "filter makes markings crisp. Band 2 holds the ground points per cell. Given a "
             "reference raster (the ortho), the grid takes its cell size and is snapped to its "
-            "pixels over the overlap (the points moved into its CRS when theirs differs). Points stream in chunks and the raster is written by "
-            "tile, so long drives fit in bounded memory.")
+            "pixels over the overlap (the points moved into its CRS when theirs differs). "
+            "Points stream in chunks and the raster is written by tile, so long drives fit in "
+            "bounded memory.")
 
     def initAlgorithm(self, config=None):  # noqa: N802 (QGIS API name)
         d = CsfParams()
