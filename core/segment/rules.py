@@ -4,10 +4,11 @@ Single parts are told apart by their shape (shapes.kind); crossings are rows of 
 or squares (one row of squares: a dotted pedestrian crossing's edge; two: a bicycle
 crossing); lines are sorted by pairing (double lines), colour (orthos) and length; digits
 come in rows. Symbols that stand alone — stop lines, arrows — are only kept with road
-context: a line, crossing or waiting zone close by (roof edges and façade bands are bright
-bars too, but no lane line runs beside them). A line's pieces are dashes only where the road
-beyond their ends is seen bare: pieces that end at a crown, a car or a hole in the data are
-what is seen of a continuous line, however regular the trees that cut it.
+context: a line, crossing or waiting zone close by, or for a stop line a number in its lane
+(roof edges and façade bands are bright bars too, but no lane line runs beside them, nor
+a row of digits). A line's pieces are dashes only where the road beyond their ends is seen
+bare: pieces that end at a crown, a car or a hole in the data are what is seen of a
+continuous line, however regular the trees that cut it.
 """
 from collections import defaultdict
 from dataclasses import dataclass
@@ -62,12 +63,16 @@ def classify(parts, cell, bare=None):
                 for g in _members(by_kind["square"], square_groups)]
     crossings, bars = _crossings(by_kind["bar"])
     context += crossings + _lines(by_kind["line"], lambda p: _ends_bare(p, bare, cell))
-    # lane lines end at a stop line and crossing stripes run across it; a bar on the axis of
-    # a line is that line drawn fat (an edge line merged with its kerb at coarse cells)
+    texts = [_marking(class_id("speed_limit_text"), g, 1.0)
+             for g in _members(by_kind["text"], text_rows)]
+    # lane lines end at a stop line, crossing stripes run across it, and a number painted in
+    # the lane runs along travel into it (on a narrow street the only other paint); a bar on
+    # the axis of a line is that line drawn fat (an edge line merged with its kerb at coarse
+    # cells)
     stops = _near([_marking(class_id("stop_line"), [b], b.fill) for b in bars
                    if STOP[0] <= b.length <= STOP[1]
                    and not any(collinear(b, q, CHAIN_GAP) for q in by_kind["line"])],
-                  [m for m in context if m.class_id != ZONE], across=True)
+                  [m for m in context if m.class_id != ZONE] + texts, across=True)
     # an arrow stands in a lane: not inside a crossing (a stripe's broken end), nor hugging
     # a line (a kerb strip with a blob stuck on)
     inside = shapely.MultiPolygon([_rect(b) for m in crossings for b in m.parts]).convex_hull \
@@ -76,8 +81,6 @@ def classify(parts, cell, bare=None):
               if inside is None or not inside.contains(shapely.Point(p.centre))]
     arrows = _near([m for m in arrows if m.class_id != STRAIGHT
                     or _clear_of(m.parts[0], by_kind["line"])], context + stops)
-    texts = [_marking(class_id("speed_limit_text"), g, 1.0)
-             for g in _members(by_kind["text"], text_rows)]
     return context + stops + arrows + texts
 
 

@@ -2,9 +2,10 @@
 
 Sizes are in metres and come from the ranges real marking standards span (standards.py):
 lines 0.10-0.30 m wide, crossing stripes and stop lines 0.2-0.6 m, arrows 1.5-9 m long with
-heads 0.45-1.8 m wide, digits 1.2-6 m tall, waiting-zone boxes several metres. An arrow's
-own proportions (how far a straight head reaches off the shaft, how far back a head goes)
-scale with its length: REFERENCE_ARROW is the length at which they are given.
+heads 0.45-1.8 m wide, digits 1.2-6 m tall with strokes thinner than a bar's, waiting-zone
+boxes several metres. An arrow's own proportions (how far a straight head reaches off the
+shaft, how far back a head goes) scale with its length: REFERENCE_ARROW is the length at
+which they are given.
 """
 import math
 
@@ -12,7 +13,7 @@ import cv2
 import numpy as np
 
 from ..classes import class_id
-from .standards import ARROW_LENGTH, ARROW_MAX, ARROW_SHAFT
+from .standards import ARROW_LENGTH, ARROW_MAX, ARROW_SHAFT, DIGIT_HEIGHT, DIGIT_MAX
 
 BAR_STROKE = 0.28    # m: bars (stop lines, crossing stripes) are wider than lines
 THICK_SHARE = 0.05   # lines and outlines have (almost) no pixel in a thick stroke
@@ -29,6 +30,10 @@ REFERENCE_ARROW = 5.0   # m: the arrow length at which the proportions below are
 # out: below that, cars' rims and window strips pass for arrows (bench_segment, randomized
 # scenes: ortho false positives 20 % → 32 % with the gate at 1.35 m and 0.10 m)
 ARROW_GATE = (0.9 * 2.4, ARROW_MAX)
+DIGIT_ASPECT = 0.13  # a digit is at least this share of its height wide (two side by side in
+                     # a narrow lane: 0.15-0.3); a worn lane dash as long as a tall digit, its
+                     # edges ragged, is narrower (bench_segment, randomized, 2 cm intensity:
+                     # highway dashes 0.50 → 0.61 median IoU with it)
 ARROW_STROKE = 0.15
 TURN_REACH = 0.8     # m off the shaft: farther than a straight head reaches (0.45 m)
 NEAR_AXIS = 0.6      # m: what lies farther off the shaft belongs to a turn branch
@@ -57,7 +62,8 @@ def kind(part, cell):
             and ARROW_STROKE <= stroke <= 0.6 and fill <= 0.65 \
             and not _holed(part, _scale(part)) and arrow_class(part, cell) is not None:
         return "arrow"
-    if thin and stroke <= 0.25 and 1.2 <= L <= 4.0 and 0.4 <= W <= 1.6 and fill <= 0.75:
+    if thin and stroke < BAR_STROKE and DIGIT_HEIGHT[0] <= L <= DIGIT_MAX \
+            and max(0.4, DIGIT_ASPECT * L) <= W <= 1.6 and fill <= 0.75:
         return "text"
     if fill >= 0.7 and BAR_STROKE <= stroke and W <= 0.8 + cell[0] and L >= 1.0 \
             and L >= 2.5 * W:
