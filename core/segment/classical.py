@@ -8,8 +8,10 @@ warmer than the shaded road within FLECK_REACH, and white bodies wider than any 
 (2) its connected parts are measured in metres (parts.py: minimum-area rectangle, fill,
 stroke width, holes, contrast against both sides, paint colour), and two within JOIN_GAP
 that together make an arrow are joined (a soft shadow edge breaks heads off); (3) a part
-that fits no marking shape is split — by paint colour, around a box-shaped hole, by stroke
-width, along a straight run — and measured again; (4) rules name parts and groups of parts
+that fits no marking shape is split — by paint colour, along the seams between digits
+painted closer than the sensor resolves, off fainter ground grown onto it (a kerb's bright
+asphalt on a stop line's end), around a box-shaped hole, by stroke width, along a straight
+run — and measured again; (4) rules name parts and groups of parts
 (shapes.py, groups.py, rules.py); (5) each kept part's edge is moved to its half-contrast
 level.
 
@@ -37,11 +39,12 @@ import cv2
 import numpy as np
 
 from .colour import not_paint, paint_hue
-from .extract import EDGE_KEEP, brightness, contrast_scale, paint_mask, undo_max_filter
+from .extract import (EDGE_KEEP, MIN_BLUR, brightness, contrast_scale, paint_mask,
+                      undo_max_filter)
 from .parts import find_parts, measure
 from .rules import classify
 from .shapes import BAR_STROKE, BIG_HOLE, SHAFT_MAX, kind
-from .standards import ARROW_MAX, LINE_WIDTH
+from .standards import ARROW_MAX, DIGIT_HEIGHT, DIGIT_MAX, LINE_WIDTH
 
 HALO_M = 8.0             # m of context around a window's core: the largest marking fits
 MIN_AREA = 0.02          # m²: smaller specks are noise
@@ -72,6 +75,16 @@ JOINABLE = (None, "bar", "line", "arrow")   # kinds of part an arrow may be brok
 LONG_RUN = ARROW_MAX     # m: a straight run longer than any arrow is a line
 RUN_TILTS = np.radians([-0.4, 0.0, 0.4])   # around each line's direction, for the run
 SYMBOLS = ("arrow", "bar", "zone", "square")   # what a line may be split off for
+FAINT_PART = 0.4         # of the way from the road to a part's paint: fainter pixels are
+                         # other ground grown onto it
+PAINT_PEAK = 90          # percentile of a part's contrast taken as its paint's (the faint
+                         # ground grown on may be most of the part)
+SEAM = 0.12              # m: the widest seam between characters painted close together
+                         # (digits 0.05-0.2 m apart) that the sensor's blur fills with paint
+SEAM_DEPTH = 0.2         # share of a part's contrast a seam lies below the paint either side
+SEAM_BLUR = 0.02         # m: Gaussian sigma against pixel noise before seams are looked for
+SEAM_RUN = 0.3           # m: gaps along a seam (where the paint closed it) bridged along the
+                         # part's axis: digits stand side by side across it
 
 
 class ClassicalSegmenter:
@@ -106,7 +119,7 @@ class ClassicalSegmenter:
         parts = []
         for p in _join_arrows(find_parts(mask, logb, hue, cell, MIN_AREA), mask.shape, logb,
                               hue, cell):
-            parts += _decompose(p, logb, hue, cell)
+            parts += _decompose(p, logb, hue, cell, contrast)
         least = MIN_CONTRAST * contrast_scale(min(cell))
         parts = [p for p in parts if p.colour != "white" or p.contrast >= _least(least, p, tex)
                  or (p.contrast >= ARROW_CONTRAST * _least(least, p, tex)
@@ -137,19 +150,22 @@ def _fill_small_holes(mask, max_px):
     return mask | small[labels]
 
 
-def _decompose(part, logb, hue, cell, depth=5):
+def _decompose(part, logb, hue, cell, contrast, depth=5):
     """Touching markings make one part: split paint colours apart, then a part that fits no
-    shape by its outlines and widths; measure the pieces again."""
+    shape by its seams, contrast, outlines and widths; measure the pieces again."""
     pieces = _split_colours(part, hue)
     if not pieces and depth > 0 and kind(part, cell) is None:
-        pieces = _split_long_line(part, logb, hue, cell) or _split_box(part, cell) or \
+        pieces = _split_seams(part, logb, hue, cell) or \
+            _split_faint(part, contrast, logb, hue, cell) or \
+            _split_long_line(part, logb, hue, cell) or _split_box(part, cell) or \
             _split_widths(part, cell) or _split_line(part, cell)
     if not pieces or depth == 0:
         return [part]
     out = []
     for crop, box in pieces:
         if crop.sum() * cell[0] * cell[1] >= MIN_AREA:
-            out += _decompose(measure(crop, box, logb, hue, cell), logb, hue, cell, depth - 1)
+            out += _decompose(measure(crop, box, logb, hue, cell), logb, hue, cell, contrast,
+                              depth - 1)
     return out
 
 
@@ -236,6 +252,57 @@ def _split_colours(part, hue):
     return _components(part.mask & grown, part.box) + _components(white, part.box)
 
 
+def _split_seams(part, logb, hue, cell):
+    """Characters painted closer than the sensor resolves (the digits of a number) apart
+    along the darker seams between them: pixels a closing by SEAM lifts by SEAM_DEPTH of the
+    part's contrast. Only when that frees two characters or more: splitting by width would
+    cut the number's merged strokes off its digits. A number is no longer than its digits are
+    tall (a longer part is a kerb's or a lane's bright band, whose grain has seams anywhere)."""
+    n = int(round(SEAM / min(cell))) | 1
+    if n < 3 or part.contrast <= 0 or not DIGIT_HEIGHT[0] <= part.length <= DIGIT_MAX:
+        return None
+    pieces = _components(part.mask & ~_seams(part, logb, cell, n), part.box)
+    chars = sum(kind(measure(crop, box, logb, hue, cell), cell) == "text"
+                for crop, box in pieces if crop.sum() * cell[0] * cell[1] >= MIN_AREA)
+    return pieces if chars >= 2 else None
+
+
+def _seams(part, logb, cell, n):
+    """Mask (the part's box) of its seams: pixels inside it that a closing by an `n` px disk
+    lifts by SEAM_DEPTH of its contrast, carried on SEAM_RUN along its axis."""
+    c0, r0, w, h = part.box
+    a0, b0 = max(0, r0 - n), max(0, c0 - n)
+    local = logb[a0:r0 + h + n, b0:c0 + w + n]
+    local = np.where(np.isfinite(local), local, np.nanmin(local)).astype(np.float32)
+    if SEAM_BLUR / min(cell) >= MIN_BLUR:
+        local = cv2.GaussianBlur(local, (0, 0), SEAM_BLUR / min(cell))
+    closed = cv2.morphologyEx(local, cv2.MORPH_CLOSE,
+                              cv2.getStructuringElement(cv2.MORPH_ELLIPSE, (n, n)))
+    lift = (closed - local)[r0 - a0:r0 - a0 + h, c0 - b0:c0 - b0 + w]
+    # seams lie inside the paint; an edge pixel a closing lifts is a concave corner's
+    inside = cv2.erode(part.mask.astype(np.uint8), np.ones((3, 3), np.uint8)) > 0
+    seam = (inside & (lift >= SEAM_DEPTH * part.contrast)).astype(np.uint8)
+    return cv2.dilate(seam, _axis_kernel(part.angle, int(round(SEAM_RUN / min(cell))) | 1)) > 0
+
+
+def _split_faint(part, contrast, logb, hue, cell):
+    """A marking apart from fainter ground it touches (bright asphalt along a kerb, which the
+    hysteresis grows onto a stop line's end): its pixels at least FAINT_PART of the way up
+    to its own paint's contrast, when that frees a symbol (the bright strips of a kerb's
+    band would come out as lines)."""
+    c0, r0, w, h = part.box
+    con = contrast[r0:r0 + h, c0:c0 + w]
+    peak = float(np.percentile(con[part.mask], PAINT_PEAK))
+    core = part.mask & (con >= math.log1p(FAINT_PART * math.expm1(peak)))
+    if core.sum() == part.mask.sum():
+        return None
+    pieces = _components(core, part.box)
+    if not any(kind(measure(crop, box, logb, hue, cell), cell) in SYMBOLS
+               for crop, box in pieces if crop.sum() * cell[0] * cell[1] >= MIN_AREA):
+        return None
+    return pieces
+
+
 def _split_box(part, cell):
     """The outline around a big box-shaped hole, and whatever touches it (edge, stop lines)."""
     if not part.holes or part.holes[0] < BIG_HOLE:
@@ -276,17 +343,22 @@ def _split_line(part, cell):
     segment along the part's axis fits in, when that is most of the part."""
     if part.length < 2 * LINE_RUN:
         return None
-    n = int(round(LINE_RUN / min(cell))) | 1
-    kernel = np.zeros((n, n), np.uint8)
-    dx, dy = np.cos(part.angle) * (n // 2), -np.sin(part.angle) * (n // 2)   # rows run south
-    cv2.line(kernel, (int(round(n // 2 - dx)), int(round(n // 2 - dy))),
-             (int(round(n // 2 + dx)), int(round(n // 2 + dy))), 1)
+    kernel = _axis_kernel(part.angle, int(round(LINE_RUN / min(cell))) | 1)
     line = cv2.morphologyEx(part.mask.astype(np.uint8), cv2.MORPH_OPEN, kernel) > 0
     rest = part.mask & ~(cv2.dilate(line.astype(np.uint8), np.ones((3, 3), np.uint8)) > 0)
     if not rest.any() or line.sum() < (LINE_SHARE if part.stroke < BAR_STROKE else BAR_SHARE) \
             * part.mask.sum():
         return None
     return _components(line, part.box) + _components(rest, part.box)
+
+
+def _axis_kernel(angle, n):
+    """An `n` px (odd) structuring element: a segment in direction `angle` (map orientation)."""
+    kernel = np.zeros((n, n), np.uint8)
+    dx, dy = np.cos(angle) * (n // 2), -np.sin(angle) * (n // 2)   # rows run south
+    cv2.line(kernel, (int(round(n // 2 - dx)), int(round(n // 2 - dy))),
+             (int(round(n // 2 + dx)), int(round(n // 2 + dy))), 1)
+    return kernel
 
 
 def _split_long_line(part, logb, hue, cell):
