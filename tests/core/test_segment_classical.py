@@ -65,7 +65,8 @@ def _evaluate(scene, sensor, tmp_path, **kw):
     truth = burn(grid, items)
     iou = {}
     for name in ("pedestrian_crossing", "bicycle_crossing", "straight_right_arrow",
-                 "left_right_arrow", "stop_line", "motorcycle_waiting_zone"):
+                 "left_right_arrow", "stop_line", "motorcycle_waiting_zone",
+                 "speed_limit_text"):
         c = class_id(name)
         t, q = (truth == c) & seen, (pred == c) & seen
         iou[name] = (t & q).sum() / max((t | q).sum(), 1)
@@ -109,6 +110,28 @@ def test_worn_crossings_of_a_randomized_scene_are_found_on_both_sensors(worn_sce
     0.45 fresh paint needs (none was found before the levels followed the grain)."""
     assert _evaluate(worn_scene, "ortho", tmp_path)[0]["pedestrian_crossing"] > 0.35
     assert _evaluate(worn_scene, "intensity", tmp_path)[0]["pedestrian_crossing"] > 0.8
+
+
+@pytest.fixture(scope="module")
+def narrow_scene(tmp_path_factory):
+    """A randomized narrow street at 2 cm (seed 3003: a 2.6 m "80" in a 2.8 m lane, 4 m
+    before a stop line across half the road; no other paint) and its intensity raster."""
+    folder = tmp_path_factory.mktemp("narrow_scene")
+    paths = generate_scene(str(folder), SceneParams.test(seed=3003, randomize=True,
+                                                         layout="narrow", cell=0.02,
+                                                         density=500))
+    paths["intensity"] = str(folder / "intensity.tif")
+    rasterize_pointcloud([paths["pointcloud"]], paths["intensity"], reference=paths["ortho"])
+    return paths
+
+
+def test_a_narrow_street_s_stop_line_and_speed_limit_are_found_in_intensity(narrow_scene,
+                                                                            tmp_path):
+    """The stop line is shorter than a lane and has no lane line running into it: the
+    number in its lane is its road context (nothing was found before: too few markings to
+    register on)."""
+    iou = _evaluate(narrow_scene, "intensity", tmp_path)[0]
+    assert iou["stop_line"] > 0.8 and iou["speed_limit_text"] > 0.4
 
 
 def test_window_seams_do_not_change_the_result(scene, tmp_path):
