@@ -121,14 +121,22 @@ class ClassicalSegmenter:
                               hue, cell):
             parts += _decompose(p, logb, hue, cell, contrast)
         least = MIN_CONTRAST * contrast_scale(min(cell))
-        parts = [p for p in parts if p.colour != "white" or p.contrast >= _least(least, p, tex)
-                 or (p.contrast >= ARROW_CONTRAST * _least(least, p, tex)
-                     and kind(p, cell) == "arrow")]
+        parts = [p for p in parts if p.colour != "white" or _stands_out(p, least, tex, cell)]
         markings = classify(parts, cell, bare)
         for m in markings:
             for p in m.parts:
                 _refine_edge(p, contrast, self.edge_level, min(cell))
         return _rasterise(markings, mask.shape)
+
+
+def _stands_out(part, least, tex, cell):
+    """True if a white part is as much brighter than its surround as its shape needs:
+    `least`, lowered where the ground's texture is fine (_least) but for characters (the
+    ragged strips of roofs and kerbs pair into rows like digits'), and ARROW_CONTRAST of
+    that for an arrow."""
+    shape = kind(part, cell)
+    need = least if shape == "text" else _least(least, part, tex)
+    return part.contrast >= (ARROW_CONTRAST * need if shape == "arrow" else need)
 
 
 def _least(least, part, tex):
@@ -297,7 +305,7 @@ def _split_faint(part, contrast, logb, hue, cell):
     if core.sum() == part.mask.sum():
         return None
     pieces = _components(core, part.box)
-    if not any(kind(measure(crop, box, logb, hue, cell), cell) in SYMBOLS
+    if not any(kind(measure(crop, box, logb, hue, cell), cell) == "bar"
                for crop, box in pieces if crop.sum() * cell[0] * cell[1] >= MIN_AREA):
         return None
     return pieces

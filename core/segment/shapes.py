@@ -30,10 +30,12 @@ REFERENCE_ARROW = 5.0   # m: the arrow length at which the proportions below are
 # out: below that, cars' rims and window strips pass for arrows (bench_segment, randomized
 # scenes: ortho false positives 20 % → 32 % with the gate at 1.35 m and 0.10 m)
 ARROW_GATE = (0.9 * 2.4, ARROW_MAX)
-DIGIT_ASPECT = 0.13  # a digit is at least this share of its height wide (two side by side in
-                     # a narrow lane: 0.15-0.3); a worn lane dash as long as a tall digit, its
-                     # edges ragged, is narrower (bench_segment, randomized, 2 cm intensity:
-                     # highway dashes 0.50 → 0.61 median IoU with it)
+# digits up to TALL_DIGIT tall need be 0.4 m wide; taller ones, as long as lane dashes,
+# DIGIT_ASPECT of their height (two side by side in a narrow lane: 0.15-0.3): a worn dash with
+# ragged edges is narrower (bench_segment, randomized, 2 cm intensity: highway dashes 0.50 →
+# 0.61 median IoU with it), and so are shorter digits cut apart along their seams
+TALL_DIGIT = 4.0     # m
+DIGIT_ASPECT = 0.13
 ARROW_STROKE = 0.15
 TURN_REACH = 0.8     # m off the shaft: farther than a straight head reaches (0.45 m)
 NEAR_AXIS = 0.6      # m: what lies farther off the shaft belongs to a turn branch
@@ -63,7 +65,7 @@ def kind(part, cell):
             and not _holed(part, _scale(part)) and arrow_class(part, cell) is not None:
         return "arrow"
     if thin and stroke < BAR_STROKE and DIGIT_HEIGHT[0] <= L <= DIGIT_MAX \
-            and max(0.4, DIGIT_ASPECT * L) <= W <= 1.6 and fill <= 0.75:
+            and _least_digit_width(L) <= W <= 1.6 and fill <= 0.75:
         return "text"
     if fill >= 0.7 and BAR_STROKE <= stroke and W <= 0.8 + cell[0] and L >= 1.0 \
             and L >= 2.5 * W:
@@ -73,6 +75,11 @@ def kind(part, cell):
     if thin and stroke < BAR_STROKE and W <= 0.4 and L >= 0.8 and fill >= 0.5:
         return "line"
     return None
+
+
+def _least_digit_width(height):
+    """The least width (m) of a digit `height` m tall."""
+    return max(0.4, DIGIT_ASPECT * height) if height > TALL_DIGIT else 0.4
 
 
 def _holed(part, k=1.0):
