@@ -9,6 +9,8 @@ from .standards import SQUARE_ROWS, STRIPE_PITCH
 ANGLE_TOL = math.radians(10.0)     # stripes of one crossing are parallel to this
 LINE_ANGLE_TOL = math.radians(3.0)
 DIGIT_GAP = 0.2          # of a digit's height: the widest gap between two digits of a number
+ONE_ALIGN = 0.15         # of a digit's height: a 1 stands this level with the digits beside it
+                         # (a lane line's dash beside a number is level with it by chance)
 
 
 def angle_diff(a, b):
@@ -63,15 +65,24 @@ def paired_rows(squares):
     return twins >= 0.5 * len(squares)
 
 
-def text_rows(chars, min_members=2):
-    """Groups of characters of one height standing side by side (the digits of a number)."""
+def text_rows(chars, ones=(), min_members=2):
+    """Groups (indices into chars + ones) of characters of one height standing side by side
+    (the digits of a number). `ones`: strokes that may be the digit 1 (alone, a line),
+    linked only as close as digits stand, in rows that hold a character."""
+    strokes = {id(o) for o in ones}
+
     def linked(a, b):
         if angle_diff(a.angle, b.angle) > 2 * ANGLE_TOL or not 0.7 <= a.length / b.length <= 1.4:
             return False
         d = np.subtract(b.centre, a.centre)
-        return abs(d @ a.axis) <= 0.4 * a.length and \
-            abs(d @ a.normal) <= 2 * max(a.width, b.width) + DIGIT_GAP * a.length
-    return _groups(chars, linked, min_members)
+        along, across = abs(d @ a.axis), abs(d @ a.normal)
+        if id(a) in strokes or id(b) in strokes:
+            return along <= ONE_ALIGN * a.length and \
+                across - (a.width + b.width) / 2 <= DIGIT_GAP * a.length
+        return along <= 0.4 * a.length and \
+            across <= 2 * max(a.width, b.width) + DIGIT_GAP * a.length
+    groups = _groups(list(chars) + list(ones), linked, min_members)
+    return [g for g in groups if min(g) < len(chars)]
 
 
 def double_lines(lines):

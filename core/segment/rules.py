@@ -39,6 +39,8 @@ STRAIGHT = class_id("straight_arrow")
 FULL_CONTRAST = 0.7      # log contrast of fresh paint; scores fall below it
 CLEARANCE = 0.3          # m: an arrow keeps at least this far from the lines beside it
 END_LOOK = (0.1, 0.6)    # m beyond a line's end where the road shows whether it ends there
+ONE_FLAG = 1.5           # strokes: a 1's flag widens it to 0.3-0.5 m; a lane line's dash
+                         # is one stroke wide
 BARE_END = 0.6           # share of that stretch seen bare for the end to be the paint's own
 
 
@@ -62,9 +64,8 @@ def classify(parts, cell, bare=None):
                                   "pedestrian_crossing"), g, _mean_fill(g))
                 for g in _members(by_kind["square"], square_groups)]
     crossings, bars = _crossings(by_kind["bar"])
+    texts, by_kind["line"] = _texts(by_kind["text"], by_kind["line"])
     context += crossings + _lines(by_kind["line"], lambda p: _ends_bare(p, bare, cell))
-    texts = [_marking(class_id("speed_limit_text"), g, 1.0)
-             for g in _members(by_kind["text"], text_rows)]
     # lane lines end at a stop line, crossing stripes run across it, and a number painted in
     # the lane runs along travel into it (on a narrow street the only other paint); a bar on
     # the axis of a line is that line drawn fat (an edge line merged with its kerb at coarse
@@ -82,6 +83,17 @@ def classify(parts, cell, bare=None):
     arrows = _near([m for m in arrows if m.class_id != STRAIGHT
                     or _clear_of(m.parts[0], by_kind["line"])], context + stops)
     return context + stops + arrows + texts
+
+
+def _texts(chars, lines):
+    """Speed-limit numbers (rows of characters, 1s among them), and the lines that are no 1.
+    A 1 is a line with a flag: ONE_FLAG strokes wide at least."""
+    ones = [q for q in lines if q.width >= ONE_FLAG * q.stroke]
+    items = chars + ones
+    groups = [[items[i] for i in g] for g in text_rows(chars, ones)]
+    taken = {id(q) for g in groups for q in g}
+    return ([_marking(class_id("speed_limit_text"), g, 1.0) for g in groups],
+            [q for q in lines if id(q) not in taken])
 
 
 def _crossings(bars):

@@ -177,6 +177,23 @@ def test_six_metre_motorway_dashes_are_a_dashed_lane():
     assert names == {class_id("dashed_lane")}
 
 
+def test_the_1s_of_a_speed_limit_are_digits_beside_its_0_and_a_lane_dash_is_not():
+    """\"110\" elongated along travel: a 1 alone is a line with a flag, a digit only beside
+    another digit; the plain dash of a lane line beside the number stays a lane line."""
+    mask = np.zeros((_px(5), _px(13)), np.uint8)
+    stroke = _px(0.18)
+    for y in (1.0, 2.0):                      # the 1s: a stroke, its flag at the top end
+        cv2.line(mask, (_px(6.0), _px(y)), (_px(9.0), _px(y)), 1, stroke)
+        cv2.line(mask, (_px(9.0), _px(y)), (_px(8.5), _px(y + 0.15)), 1, stroke)
+    cv2.rectangle(mask, (_px(6.0), _px(2.8)), (_px(9.0), _px(3.5)), 1, stroke)   # the 0
+    cv2.rectangle(mask, (_px(1.0), _px(4.5)), (_px(4.0), _px(4.65)), 1, -1)      # a dash
+    markings = classify(_parts(mask.astype(bool)), CELL)
+    texts = [m for m in markings if m.class_id == class_id("speed_limit_text")]
+    assert len(texts) == 1 and len(texts[0].parts) == 3
+    assert {m.class_id for m in markings} == {class_id("speed_limit_text"),
+                                              class_id("dashed_lane")}
+
+
 def test_a_bar_on_the_axis_of_a_line_is_no_stop_line():
     """At coarse cells an edge line merges with the kerb beside it into a bar between two
     crossings; lane lines run into it as they would into a stop line, but it carries on a
