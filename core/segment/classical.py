@@ -264,10 +264,12 @@ def _split_seams(part, logb, hue, cell):
     """Characters painted closer than the sensor resolves (the digits of a number) apart
     along the darker seams between them: pixels a closing by SEAM lifts by SEAM_DEPTH of the
     part's contrast. Only when that frees two characters or more: splitting by width would
-    cut the number's merged strokes off its digits. A number is no longer than its digits are
-    tall (a longer part is a kerb's or a lane's bright band, whose grain has seams anywhere)."""
+    cut the number's merged strokes off its digits. A number is white paint no longer than
+    its digits are tall (a longer part is a kerb's or a lane's bright band, whose grain has
+    seams anywhere; yellow boxes and lines fell apart into rows of characters)."""
     n = int(round(SEAM / min(cell))) | 1
-    if n < 3 or part.contrast <= 0 or not DIGIT_HEIGHT[0] <= part.length <= DIGIT_MAX:
+    if n < 3 or part.contrast <= 0 or part.colour != "white" \
+            or not DIGIT_HEIGHT[0] <= part.length <= DIGIT_MAX:
         return None
     pieces = _components(part.mask & ~_seams(part, logb, cell, n), part.box)
     chars = sum(kind(measure(crop, box, logb, hue, cell), cell) == "text"
@@ -296,8 +298,9 @@ def _seams(part, logb, cell, n):
 def _split_faint(part, contrast, logb, hue, cell):
     """A marking apart from fainter ground it touches (bright asphalt along a kerb, which the
     hysteresis grows onto a stop line's end): its pixels at least FAINT_PART of the way up
-    to its own paint's contrast, when that frees a symbol (the bright strips of a kerb's
-    band would come out as lines)."""
+    to its own paint's contrast, when that frees a bar (the bright strips of a kerb's band
+    would come out as lines, its blobs as arrows and squares: bench_segment, randomized,
+    2 cm ortho, 0.4-1.2 m² more false positives on three of nine scenes with any symbol)."""
     c0, r0, w, h = part.box
     con = contrast[r0:r0 + h, c0:c0 + w]
     peak = float(np.percentile(con[part.mask], PAINT_PEAK))

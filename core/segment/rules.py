@@ -87,8 +87,9 @@ def classify(parts, cell, bare=None):
 
 def _texts(chars, lines):
     """Speed-limit numbers (rows of characters, 1s among them), and the lines that are no 1.
-    A 1 is a line with a flag: ONE_FLAG strokes wide at least."""
-    ones = [q for q in lines if q.width >= ONE_FLAG * q.stroke]
+    A 1 is a white line with a flag, ONE_FLAG strokes wide at least (coloured lines are
+    centre and kerb lines)."""
+    ones = [q for q in lines if q.colour == "white" and q.width >= ONE_FLAG * q.stroke]
     items = chars + ones
     groups = [[items[i] for i in g] for g in text_rows(chars, ones)]
     taken = {id(q) for g in groups for q in g}
