@@ -4,10 +4,11 @@ Single parts are told apart by their shape (shapes.kind); crossings are rows of 
 or squares (one row of squares: a dotted pedestrian crossing's edge; two: a bicycle
 crossing); lines are sorted by pairing (double lines), colour (orthos) and length; digits
 come in rows. Symbols that stand alone — stop lines, arrows — are only kept with road
-context: a line, crossing or waiting zone close by (roof edges and façade bands are bright
-bars too, but no lane line runs beside them). A line's pieces are dashes only where the road
-beyond their ends is seen bare: pieces that end at a crown, a car or a hole in the data are
-what is seen of a continuous line, however regular the trees that cut it.
+context: a line, crossing or waiting zone close by, or for a stop line a number in its lane
+(roof edges and façade bands are bright bars too, but no lane line runs beside them, nor
+a row of digits). A line's pieces are dashes only where the road beyond their ends is seen
+bare: pieces that end at a crown, a car or a hole in the data are what is seen of a
+continuous line, however regular the trees that cut it.
 """
 from collections import defaultdict
 from dataclasses import dataclass
@@ -38,6 +39,8 @@ STRAIGHT = class_id("straight_arrow")
 FULL_CONTRAST = 0.7      # log contrast of fresh paint; scores fall below it
 CLEARANCE = 0.3          # m: an arrow keeps at least this far from the lines beside it
 END_LOOK = (0.1, 0.6)    # m beyond a line's end where the road shows whether it ends there
+ONE_FLAG = 1.5           # strokes: a 1's flag widens it to 0.3-0.5 m; a lane line's dash
+                         # is one stroke wide
 BARE_END = 0.6           # share of that stretch seen bare for the end to be the paint's own
 
 
@@ -61,13 +64,16 @@ def classify(parts, cell, bare=None):
                                   "pedestrian_crossing"), g, _mean_fill(g))
                 for g in _members(by_kind["square"], square_groups)]
     crossings, bars = _crossings(by_kind["bar"])
+    texts, by_kind["line"] = _texts(by_kind["text"], by_kind["line"])
     context += crossings + _lines(by_kind["line"], lambda p: _ends_bare(p, bare, cell))
-    # lane lines end at a stop line and crossing stripes run across it; a bar on the axis of
-    # a line is that line drawn fat (an edge line merged with its kerb at coarse cells)
+    # lane lines end at a stop line, crossing stripes run across it, and a number painted in
+    # the lane runs along travel into it (on a narrow street the only other paint); a bar on
+    # the axis of a line is that line drawn fat (an edge line merged with its kerb at coarse
+    # cells)
     stops = _near([_marking(class_id("stop_line"), [b], b.fill) for b in bars
                    if STOP[0] <= b.length <= STOP[1]
                    and not any(collinear(b, q, CHAIN_GAP) for q in by_kind["line"])],
-                  [m for m in context if m.class_id != ZONE], across=True)
+                  [m for m in context if m.class_id != ZONE] + texts, across=True)
     # an arrow stands in a lane: not inside a crossing (a stripe's broken end), nor hugging
     # a line (a kerb strip with a blob stuck on)
     inside = shapely.MultiPolygon([_rect(b) for m in crossings for b in m.parts]).convex_hull \
@@ -76,9 +82,19 @@ def classify(parts, cell, bare=None):
               if inside is None or not inside.contains(shapely.Point(p.centre))]
     arrows = _near([m for m in arrows if m.class_id != STRAIGHT
                     or _clear_of(m.parts[0], by_kind["line"])], context + stops)
-    texts = [_marking(class_id("speed_limit_text"), g, 1.0)
-             for g in _members(by_kind["text"], text_rows)]
     return context + stops + arrows + texts
+
+
+def _texts(chars, lines):
+    """Speed-limit numbers (rows of characters, 1s among them), and the lines that are no 1.
+    A 1 is a white line with a flag, ONE_FLAG strokes wide at least (coloured lines are
+    centre and kerb lines)."""
+    ones = [q for q in lines if q.colour == "white" and q.width >= ONE_FLAG * q.stroke]
+    items = chars + ones
+    groups = [[items[i] for i in g] for g in text_rows(chars, ones)]
+    taken = {id(q) for g in groups for q in g}
+    return ([_marking(class_id("speed_limit_text"), g, 1.0) for g in groups],
+            [q for q in lines if id(q) not in taken])
 
 
 def _crossings(bars):
