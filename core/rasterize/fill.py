@@ -123,12 +123,18 @@ def _scan(tri, values, targets, out, filled):
     Triangles are grouped by the size of their bounding box, so each group is one
     vectorised barycentric test over its boxes' cells.
     """
+    if not len(tri):
+        return
     corner_values = values[np.rint(tri[..., 0]).astype(np.int64),
                            np.rint(tri[..., 1]).astype(np.int64)]          # (n, 3)
     lo = np.ceil(tri.min(axis=1) - TOL).astype(np.int64)                    # (n, 2)
     size = np.floor(tri.max(axis=1) + TOL).astype(np.int64) - lo + 1
-    for h, w in np.unique(size, axis=0):
-        group = np.flatnonzero((size[:, 0] == h) & (size[:, 1] == w))
+    # one key per box size, in (h, w) order: a 1-D sort, many times faster than by rows
+    key = size[:, 0] * (size[:, 1].max() + 1) + size[:, 1]
+    order = np.argsort(key, kind="stable")
+    bounds = np.flatnonzero(np.diff(key[order])) + 1
+    for group in np.split(order, bounds):
+        h, w = size[group[0]]
         dr, dc = np.divmod(np.arange(h * w), w)
         rows = lo[group, 0, None] + dr                                      # (g, h·w)
         cols = lo[group, 1, None] + dc
