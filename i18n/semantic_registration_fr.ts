@@ -1512,237 +1512,252 @@
       <translation>semreg:register : toutes les étapes en un calcul d'arrière-plan.</translation>
     </message>
     <message>
-      <location filename="../ui/dock.py" line="233" />
+      <location filename="../ui/dock.py" line="228" />
+      <source>Register the whole drive (corridor)</source>
+      <translation type="unfinished" />
+    </message>
+    <message>
+      <location filename="../ui/dock.py" line="229" />
+      <source>semreg:registercorridor: the drive cut into segments along its path, each registered and verified, then one correction that varies smoothly along the path; segments that fail are bridged from their neighbours and flagged.</source>
+      <translation type="unfinished" />
+    </message>
+    <message>
+      <location filename="../ui/dock.py" line="240" />
       <source>Cancel</source>
       <translation>Annuler</translation>
     </message>
     <message>
-      <location filename="../ui/dock.py" line="238" />
+      <location filename="../ui/dock.py" line="245" />
       <source>Ready.</source>
       <translation>Prêt.</translation>
     </message>
     <message>
-      <location filename="../ui/dock.py" line="244" />
+      <location filename="../ui/dock.py" line="251" />
       <source>Result</source>
       <translation>Résultat</translation>
     </message>
     <message>
-      <location filename="../ui/dock.py" line="250" />
+      <location filename="../ui/dock.py" line="257" />
       <source>Apply to point cloud</source>
       <translation>Appliquer au nuage de points</translation>
     </message>
     <message>
-      <location filename="../ui/dock.py" line="255" />
+      <location filename="../ui/dock.py" line="262" />
       <source>Open report</source>
       <translation>Ouvrir le rapport</translation>
     </message>
     <message>
-      <location filename="../ui/dock.py" line="343" />
+      <location filename="../ui/dock.py" line="353" />
       <source>Cancelling …</source>
       <translation>Annulation …</translation>
     </message>
     <message>
-      <location filename="../ui/dock.py" line="360" />
+      <location filename="../ui/dock.py" line="370" />
       <source>{step} …</source>
       <translation>{step} …</translation>
     </message>
     <message>
-      <location filename="../ui/dock.py" line="373" />
+      <location filename="../ui/dock.py" line="383" />
       <source>{step}: {stage}</source>
       <translation>{step} : {stage}</translation>
     </message>
     <message>
-      <location filename="../ui/dock.py" line="388" />
+      <location filename="../ui/dock.py" line="398" />
       <source>Done.</source>
       <translation>Terminé.</translation>
     </message>
     <message>
-      <location filename="../ui/dock.py" line="394" />
+      <location filename="../ui/dock.py" line="404" />
       <source>Cancelled; no partial output was kept.</source>
       <translation>Annulé ; aucune sortie partielle n'a été gardée.</translation>
     </message>
     <message>
-      <location filename="../ui/dock.py" line="419" />
+      <location filename="../ui/dock.py" line="429" />
       <source> — outdated: an earlier stage ran again since; run this one again</source>
       <translation> — périmé : une étape antérieure a été refaite depuis ; relancez celle-ci</translation>
     </message>
     <message>
-      <location filename="../ui/dock.py" line="453" />
+      <location filename="../ui/dock.py" line="470" />
       <source>no web browser could be started; open the report yourself: {path}</source>
       <translation>aucun navigateur n'a pu être lancé ; ouvrez le rapport vous-même : {path}</translation>
     </message>
     <message>
-      <location filename="../ui/stages.py" line="31" />
+      <location filename="../ui/stages.py" line="34" />
       <source>Fast (XFeat + LighterGlue)</source>
       <translation>Rapide (XFeat + LighterGlue)</translation>
     </message>
     <message>
-      <location filename="../ui/stages.py" line="32" />
+      <location filename="../ui/stages.py" line="35" />
       <source>Accurate (ALIKED + LightGlue)</source>
       <translation>Précis (ALIKED + LightGlue)</translation>
     </message>
     <message>
-      <location filename="../ui/stages.py" line="33" />
+      <location filename="../ui/stages.py" line="36" />
       <source>Classical (SIFT + FLANN)</source>
       <translation>Classique (SIFT + FLANN)</translation>
     </message>
     <message>
-      <location filename="../ui/stages.py" line="34" />
+      <location filename="../ui/stages.py" line="37" />
       <source>Rasterize</source>
       <translation>Rastériser</translation>
     </message>
     <message>
-      <location filename="../ui/stages.py" line="34" />
+      <location filename="../ui/stages.py" line="37" />
       <source>Segment</source>
       <translation>Segmenter</translation>
     </message>
     <message>
-      <location filename="../ui/stages.py" line="34" />
+      <location filename="../ui/stages.py" line="37" />
       <source>Match</source>
       <translation>Apparier</translation>
     </message>
     <message>
-      <location filename="../ui/stages.py" line="35" />
+      <location filename="../ui/stages.py" line="38" />
       <source>Filter</source>
       <translation>Filtrer</translation>
     </message>
     <message>
-      <location filename="../ui/stages.py" line="35" />
+      <location filename="../ui/stages.py" line="38" />
       <source>Estimate</source>
       <translation>Estimer</translation>
     </message>
     <message>
-      <location filename="../ui/stages.py" line="35" />
+      <location filename="../ui/stages.py" line="38" />
       <source>Assess</source>
       <translation>Évaluer</translation>
     </message>
     <message>
-      <location filename="../ui/stages.py" line="53" />
+      <location filename="../ui/stages.py" line="57" />
       <source>Intensity (point cloud)</source>
       <translation>Intensité (nuage de points)</translation>
     </message>
     <message>
-      <location filename="../ui/stages.py" line="54" />
+      <location filename="../ui/stages.py" line="58" />
       <source>Ortho markings raster</source>
       <translation>Raster du marquage (ortho)</translation>
     </message>
     <message>
-      <location filename="../ui/stages.py" line="55" />
+      <location filename="../ui/stages.py" line="59" />
       <source>Intensity markings raster</source>
       <translation>Raster du marquage (intensité)</translation>
     </message>
     <message>
-      <location filename="../ui/stages.py" line="57" />
+      <location filename="../ui/stages.py" line="61" />
       <source>Ortho markings</source>
       <translation>Marquage (ortho)</translation>
     </message>
     <message>
-      <location filename="../ui/stages.py" line="58" />
+      <location filename="../ui/stages.py" line="62" />
       <source>Intensity markings</source>
       <translation>Marquage (intensité)</translation>
     </message>
     <message>
-      <location filename="../ui/stages.py" line="59" />
+      <location filename="../ui/stages.py" line="63" />
       <source>All matches</source>
       <translation>Tous les appariements</translation>
     </message>
     <message>
-      <location filename="../ui/stages.py" line="60" />
+      <location filename="../ui/stages.py" line="64" />
       <source>Kept matches</source>
       <translation>Appariements gardés</translation>
     </message>
     <message>
-      <location filename="../ui/stages.py" line="61" />
+      <location filename="../ui/stages.py" line="65" />
       <source>Rejected matches</source>
       <translation>Appariements rejetés</translation>
     </message>
     <message>
-      <location filename="../ui/stages.py" line="62" />
+      <location filename="../ui/stages.py" line="66" />
       <source>Match residuals (×100)</source>
       <translation>Résidus des appariements (×100)</translation>
     </message>
     <message>
-      <location filename="../ui/stages.py" line="63" />
+      <location filename="../ui/stages.py" line="67" />
       <source>Control-point residuals (×100)</source>
       <translation>Résidus des points d'appui (×100)</translation>
     </message>
     <message>
-      <location filename="../ui/stages.py" line="82" />
+      <location filename="../ui/stages.py" line="91" />
       <source>{alg} is not available in this installation</source>
       <translation>{alg} n'est pas disponible dans cette installation</translation>
     </message>
     <message>
-      <location filename="../ui/stages.py" line="148" />
+      <location filename="../ui/stages.py" line="157" />
       <source>{path} cannot be read: {err}</source>
       <translation>{path} est illisible : {err}</translation>
     </message>
     <message>
-      <location filename="../ui/stages.py" line="151" />
+      <location filename="../ui/stages.py" line="160" />
       <source>{path} is not a LAS/LAZ point cloud (a LAS or LAZ file begins with the signature LASF); choose .las or .laz files</source>
       <translation>{path} n'est pas un nuage de points LAS/LAZ (un fichier LAS ou LAZ commence par la signature LASF) ; choisissez des fichiers .las ou .laz</translation>
     </message>
     <message>
-      <location filename="../ui/stages.py" line="167" />
+      <location filename="../ui/stages.py" line="176" />
       <source>choose an output folder</source>
       <translation>choisissez un dossier de sortie</translation>
     </message>
     <message>
-      <location filename="../ui/stages.py" line="169" />
+      <location filename="../ui/stages.py" line="179" />
       <source>choose the point cloud (LAS/LAZ files or a point-cloud layer)</source>
       <translation>choisissez le nuage de points (fichiers LAS/LAZ ou couche nuage de points)</translation>
     </message>
     <message>
-      <location filename="../ui/stages.py" line="173" />
+      <location filename="../ui/stages.py" line="184" />
       <source>choose the orthophoto</source>
       <translation>choisissez l'orthophoto</translation>
     </message>
     <message>
-      <location filename="../ui/stages.py" line="175" />
+      <location filename="../ui/stages.py" line="186" />
       <source>choose a control-point layer to assess on</source>
       <translation>choisissez une couche de points d'appui pour l'évaluation</translation>
     </message>
     <message>
-      <location filename="../ui/stages.py" line="180" />
+      <location filename="../ui/stages.py" line="191" />
       <source>{file} is missing in the output folder; run the stage that writes it first</source>
       <translation>{file} manque dans le dossier de sortie ; exécutez d'abord l'étape qui l'écrit</translation>
     </message>
     <message>
-      <location filename="../ui/stages.py" line="225" />
+      <location filename="../ui/stages.py" line="236" />
       <source>Rasterize point cloud</source>
       <translation>Rastérisation du nuage de points</translation>
     </message>
     <message>
-      <location filename="../ui/stages.py" line="236" />
+      <location filename="../ui/stages.py" line="247" />
       <source>Segment markings ({sensor})</source>
       <translation>Segmentation du marquage ({sensor})</translation>
     </message>
     <message>
-      <location filename="../ui/stages.py" line="250" />
+      <location filename="../ui/stages.py" line="261" />
       <source>Match features</source>
       <translation>Apparier les points caractéristiques</translation>
     </message>
     <message>
-      <location filename="../ui/stages.py" line="259" />
+      <location filename="../ui/stages.py" line="270" />
       <source>Filter matches</source>
       <translation>Filtrer les appariements</translation>
     </message>
     <message>
-      <location filename="../ui/stages.py" line="271" />
+      <location filename="../ui/stages.py" line="282" />
       <source>Estimate transform</source>
       <translation>Estimer la transformation</translation>
     </message>
     <message>
-      <location filename="../ui/stages.py" line="279" />
+      <location filename="../ui/stages.py" line="290" />
       <source>Assess accuracy</source>
       <translation>Évaluer la précision</translation>
     </message>
     <message>
-      <location filename="../ui/stages.py" line="296" />
+      <location filename="../ui/stages.py" line="307" />
       <source>Register (all stages)</source>
       <translation>Recalage (toutes les étapes)</translation>
     </message>
     <message>
-      <location filename="../ui/stages.py" line="303" />
+      <location filename="../ui/stages.py" line="324" />
+      <source>Corridor shift field (band 1 dx, band 2 dy, m)</source>
+      <translation type="unfinished" />
+    </message>
+    <message>
+      <location filename="../ui/stages.py" line="332" />
       <source>Apply transform to the point cloud</source>
       <translation>Application de la transformation au nuage de points</translation>
     </message>

@@ -225,6 +225,13 @@ class RegistrationDock(QgsDockWidget):
         self.run_all_button.setToolTip(tr("semreg:register: every stage in one background run."))
         self.run_all_button.clicked.connect(self.run_all)
         box.addWidget(self.run_all_button)
+        self.corridor_button = QPushButton(tr("Register the whole drive (corridor)"))
+        self.corridor_button.setToolTip(tr(
+            "semreg:registercorridor: the drive cut into segments along its path, each "
+            "registered and verified, then one correction that varies smoothly along the "
+            "path; segments that fail are bridged from their neighbours and flagged."))
+        self.corridor_button.clicked.connect(self.run_corridor)
+        box.addWidget(self.corridor_button)
         row = QHBoxLayout()
         self.progress = QProgressBar()
         self.progress.setRange(0, 100)
@@ -335,6 +342,9 @@ class RegistrationDock(QgsDockWidget):
     def run_all(self):
         return self.run_stage("all")
 
+    def run_corridor(self):
+        return self.run_stage("corridor")
+
     def apply_transform(self):
         return self.run_stage("apply")
 
@@ -421,9 +431,10 @@ class RegistrationDock(QgsDockWidget):
             mark = "✓ " if folder and stages.current(key, folder) else ""
             button.setText(f"{mark}{i + 1} {stages.STAGES[key]}")
         self.run_all_button.setEnabled(stages.available("all") and not running)
+        self.corridor_button.setEnabled(stages.available("corridor") and not running)
         f = stages.files(folder) if folder else {}
         self.apply_button.setEnabled(bool(f) and os.path.exists(f["transform"]) and not running)
-        self.report_button.setEnabled(bool(f) and os.path.exists(f["report"]))
+        self.report_button.setEnabled(self.report_path() is not None)
 
     # ---- results -------------------------------------------------------------------------
 
@@ -439,9 +450,15 @@ class RegistrationDock(QgsDockWidget):
         self.update_buttons()
 
     def report_path(self):
+        """The folder's accuracy report, else its corridor report; None when neither is."""
         folder = self.output_folder.filePath().strip()
-        path = stages.files(folder)["report"] if folder else ""
-        return path if path and os.path.exists(path) else None
+        if not folder:
+            return None
+        for path in (stages.files(folder)["report"],
+                     stages.corridor_files(folder)["report"]):
+            if os.path.exists(path):
+                return path
+        return None
 
     def open_report(self):
         path = self.report_path()

@@ -37,6 +37,14 @@ def style_semantic(layer):
     layer.setRenderer(QgsPalettedRasterRenderer(layer.dataProvider(), 1, classes))
 
 
+def style_shift(layer):
+    """A corridor's shift field: band 1 (dx) in grey over its range; no data beyond the
+    drive's reach stays transparent."""
+    layer.setRenderer(QgsSingleBandGrayRenderer(layer.dataProvider(), 1))
+    stretch = QgsContrastEnhancement.ContrastEnhancementAlgorithm.StretchToMinimumMaximum
+    layer.setContrastEnhancement(stretch, QgsRasterMinMaxOrigin.Limits.MinMax)
+
+
 def style_candidates(layer):
     """Unfiltered matches: thin grey lines, so the filter stage's colours stand out later."""
     layer.setRenderer(QgsSingleSymbolRenderer(

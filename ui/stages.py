@@ -14,13 +14,16 @@ from ..installer.literals import module_constants
 from ..processing.base import MissingPackageAlgorithm
 from ..processing.labels import option_key, option_label
 from ..processing.styles import style_markings, style_matches, style_residuals
-from .layers import LayerSpec, style_candidates, style_intensity, style_semantic
+from .layers import (LayerSpec, style_candidates, style_intensity, style_semantic,
+                     style_shift)
 from .runner import Step
 
 try:
+    from ..core.corridor.run import FILES as CORRIDOR_FILES
     from ..core.pipeline import FILES
 except ImportError:  # a package is missing: the dock still shows, and names what to install
     FILES = module_constants("core/pipeline.py", ["FILES"])["FILES"]
+    CORRIDOR_FILES = module_constants("core/corridor/run.py", ["FILES"])["FILES"]
 
 
 def tr(text):
@@ -36,7 +39,8 @@ STAGES = {"rasterize": tr("Rasterize"), "segment": tr("Segment"), "match": tr("M
 ALGORITHMS = {"rasterize": "semreg:rasterizepointcloud", "segment": "semreg:segmentmarkings",
               "match": "semreg:matchfeatures", "filter": "semreg:filtermatches",
               "estimate": "semreg:estimatetransform", "assess": "semreg:assessaccuracy",
-              "all": "semreg:register", "apply": "semreg:applytransform"}
+              "all": "semreg:register", "apply": "semreg:applytransform",
+              "corridor": "semreg:registercorridor"}
 # files a stage reads from the folder (keys of FILES): written by an earlier stage
 NEEDS = {"segment": ["intensity"], "match": ["intensity", "ortho_semantic",
                                              "intensity_semantic"],
@@ -73,6 +77,11 @@ REGISTER_VISIBLE = {"ortho_markings", "intensity_markings", "kept"}
 def files(folder):
     """{FILES key: path} inside the run folder."""
     return {k: os.path.join(folder, v) for k, v in FILES.items()}
+
+
+def corridor_files(folder):
+    """{key: path} of a corridor run's products inside the run folder."""
+    return {k: os.path.join(folder, v) for k, v in CORRIDOR_FILES.items()}
 
 
 def unavailable_reason(key):
@@ -165,11 +174,13 @@ def missing_inputs(key, params):
     out = []
     if not params["output_folder"]:
         out.append(tr("choose an output folder"))
-    if key in ("rasterize", "all", "apply") and not params["pointclouds"]:
+    reads_clouds = key in ("rasterize", "all", "apply", "corridor")
+    if reads_clouds and not params["pointclouds"]:
         out.append(tr("choose the point cloud (LAS/LAZ files or a point-cloud layer)"))
-    if key in ("rasterize", "all", "apply"):
+    if reads_clouds:
         out += [m for m in map(not_las, params["pointclouds"]) if m]
-    if key in ("rasterize", "segment", "match", "filter", "all") and not params["ortho"]:
+    if key in ("rasterize", "segment", "match", "filter", "all", "corridor") \
+            and not params["ortho"]:
         out.append(tr("choose the orthophoto"))
     if key == "assess" and not params["control_points"]:
         out.append(tr("choose a control-point layer to assess on"))
@@ -297,6 +308,24 @@ def _register(p, f):
                  layer_specs(p["output_folder"], REGISTER_LAYERS, REGISTER_VISIBLE))]
 
 
+def _corridor(p, f):
+    """The whole drive, segment by segment, in this QGIS process: a local Dask cluster would
+    start its workers from QGIS's own executable (batch runs on Dask go through qgis_process
+    or the Processing dialog's ENGINE and SCHEDULER)."""
+    alg = ALGORITHMS["corridor"]
+    params = {"ORTHO": p["ortho"], "POINTCLOUDS": p["pointclouds"],
+              "OUTPUT_FOLDER": p["output_folder"], "MAX_OFFSET": p["max_offset"],
+              "MAX_ROTATION": p["max_rotation"], "ACCEPT_DOUBTFUL": p["accept_doubtful"],
+              "ENGINE": enum_index(alg, "ENGINE", "sequential"),
+              "WRITE_REGISTERED": p["write_registered"]}
+    if p["cell_size"]:
+        params["CELL_SIZE"] = p["cell_size"]
+    shift = LayerSpec(corridor_files(p["output_folder"])["shift_field"],
+                      tr("Corridor shift field (band 1 dx, band 2 dy, m)"), "raster",
+                      style_shift)
+    return [Step(alg, params, tr("Register the whole drive (corridor)"), [shift])]
+
+
 def _apply(p, f):
     params = {"INPUTS": p["pointclouds"], "TRANSFORM": f["transform"], "SUFFIX": "_registered",
               "OUTPUT_FOLDER": os.path.join(p["output_folder"], "registered")}
@@ -304,7 +333,8 @@ def _apply(p, f):
 
 
 _BUILDERS = {"rasterize": _rasterize, "segment": _segment, "match": _match, "filter": _filter,
-             "estimate": _estimate, "assess": _assess, "all": _register, "apply": _apply}
+             "estimate": _estimate, "assess": _assess, "all": _register, "apply": _apply,
+             "corridor": _corridor}
 
 
 def written_files(steps):

@@ -12,7 +12,7 @@ from qgis.core import QgsFeatureRequest, QgsRasterLayer, QgsVectorLayer
 
 from ..core.transform import read_transform_json
 from ..core.report import SOURCES
-from .stages import files
+from .stages import corridor_files, files
 
 
 def _count(path):
@@ -73,7 +73,17 @@ def folder_summary(folder, skip=()):
         out["accuracy"] = _accuracy(f["report_json"])
     if os.path.exists(f["report"]):
         out["report"] = f["report"]
+    corridor = corridor_files(folder)["corridor"]
+    if os.path.exists(corridor):
+        out["corridor"] = _corridor(corridor)
     return out
+
+
+def _corridor(path):
+    with open(path, encoding="utf-8") as fh:
+        doc = json.load(fh)
+    return {"segments": len(doc.get("knots", [])), "trusted": doc.get("trusted_segments"),
+            "flagged": doc.get("flagged_segments") or []}
 
 
 def _cm(value):
@@ -109,6 +119,13 @@ def summary_rows(s):
         rows.append(("Refinement", _refinement(t["refinement"])))
         rows += _verification(t["verification"])
         rows += [("Warning", w) for w in t["warnings"]]
+    if "corridor" in s:
+        c = s["corridor"]
+        rows.append(("Corridor", f"{c['trusted']} of {c['segments']} segments trusted"))
+        if c["flagged"]:
+            rows.append(("Bridged", "segments " + ", ".join(map(str, c["flagged"])) +
+                         " (from their neighbours; see the corridor report)",
+                         VERDICT_COLOURS["doubtful"]))
     if "accuracy" in s:
         for group in ("control", "check"):
             a = s["accuracy"][group]
@@ -146,6 +163,9 @@ def _refinement(r):
 def summary_line(s):
     """The run's outcome in one line, for the message bar."""
     parts = [f"{s['kept']} matches kept"] if "kept" in s else []
+    if "corridor" in s:
+        parts.append(f"{s['corridor']['trusted']} of {s['corridor']['segments']} corridor "
+                     "segments trusted")
     check = s.get("accuracy", {}).get("check", {})
     if check.get("n"):
         parts.append(f"check RMSE {_cm(check['rmse_2d'])}")

@@ -234,3 +234,39 @@ def test_shutdown_mid_run_waits_for_the_task(dock, tmp_path):
     assert QgsApplication.taskManager().countActiveTasks() == 0
     folder = tmp_path / "run"
     assert not folder.exists() or [n for n in os.listdir(folder) if ".part" in n] == []
+
+
+@pytest.mark.slow
+def test_whole_drive_from_the_dock(dock, wait, tmp_path, qgis_iface):
+    """The corridor mode: a drive in three LAZ tiles over a VRT ortho, its middle segment
+    without paint, registered in the background; the summary says which segments were
+    bridged, the shift field arrives styled in the run's group, the report is the corridor's."""
+    from qgis.core import QgsProject, QgsRasterLayer
+
+    from semantic_registration.core.synthetic.corridor import CorridorParams, generate_corridor
+    from semantic_registration.tests.cli.test_corridor import SCENE
+    from semantic_registration.ui.summary import summary_rows
+
+    _require("corridor")
+    drive = generate_corridor(str(tmp_path / "drive"), CorridorParams(**SCENE))
+    ortho = QgsRasterLayer(drive["vrt"], "drive ortho")
+    QgsProject.instance().addMapLayer(ortho)
+    dock.ortho_combo.setLayer(ortho)
+    dock.pc_files.setFilePath(" ".join(f'"{p}"' for p in drive["laz"]))
+    dock.max_offset.setValue(2.0)
+    dock.max_rotation.setValue(2.0)
+    folder = str(tmp_path / "run")
+    assert dock.parameters()["pointclouds"] == drive["laz"]
+    assert dock.run_corridor(), dock.status.text()
+    ok, message = wait(dock.runner, 900)
+    assert ok, message
+    rows = dict((label, value) for label, value, *_ in summary_rows(dock.summary()))
+    assert rows["Corridor"] == "2 of 3 segments trusted"
+    assert rows["Bridged"].startswith("segments 1 ")
+    shift = group_layers(run_group(folder))["Corridor shift field (band 1 dx, band 2 dy, m)"]
+    assert shift.isValid() and shift.bandCount() == 2
+    assert shift.renderer().type() == "singlebandgray"
+    assert dock.report_path() == os.path.join(folder, "corridor_report.html")
+    assert dock.report_button.isEnabled()
+    assert "2 of 3 corridor segments trusted" in \
+        qgis_iface.messageBar().get_messages(Qgis.MessageLevel.Success)[-1]
