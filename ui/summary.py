@@ -10,6 +10,7 @@ from collections import Counter
 
 from qgis.core import QgsFeatureRequest, QgsRasterLayer, QgsVectorLayer
 
+from ..core.corridor.correction import read_corridor_json
 from ..core.transform import read_transform_json
 from ..core.report import SOURCES
 from .stages import corridor_files, files
@@ -80,10 +81,9 @@ def folder_summary(folder, skip=()):
 
 
 def _corridor(path):
-    with open(path, encoding="utf-8") as fh:
-        doc = json.load(fh)
-    return {"segments": len(doc.get("knots", [])), "trusted": doc.get("trusted_segments"),
-            "flagged": doc.get("flagged_segments") or []}
+    corridor = read_corridor_json(path)
+    return {"segments": len(corridor.knots), "trusted": corridor.extra["trusted_segments"],
+            "flagged": corridor.extra["flagged_segments"]}
 
 
 def _cm(value):
