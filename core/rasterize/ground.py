@@ -14,6 +14,7 @@ import glob
 import math
 import os
 import sys
+import threading
 from dataclasses import dataclass
 
 import numpy as np
@@ -104,7 +105,11 @@ class LowestPoints:
                 + _bounded((x - self.x0) / self.cell, self.cols))
 
     def add(self, x, y, z):
-        np.minimum.at(self.z, self.index(x, y), z)
+        cells = self.index(x, y)
+        # np.minimum.at is slow; the points of a scan line come in order and several in a
+        # row share a cell, so each such run is reduced first (numpy's reduceat is fast)
+        starts = np.flatnonzero(np.r_[True, cells[1:] != cells[:-1]])
+        np.minimum.at(self.z, cells[starts], np.minimum.reduceat(z, starts))
 
     def centres(self):
         """x, y of every cell's centre, in flat-index order."""
@@ -179,20 +184,40 @@ def _bounded(position, count):
     return np.minimum(cell, count - 1, out=cell)
 
 
+_SILENCE = {"lock": threading.Lock(), "depth": 0, "saved": None}
+
+
 @contextlib.contextmanager
 def _quiet_stdout():
-    """Silence C++ writes to file descriptor 1 (Python's sys.stdout is not enough)."""
+    """Silence C++ writes to file descriptor 1 (Python's sys.stdout is not enough).
+
+    The descriptor is the process's, and tiles run CSF on several threads: the first thread
+    in redirects it, the last one out restores it.
+    """
+    with _SILENCE["lock"]:
+        if _SILENCE["depth"] == 0:
+            _SILENCE["saved"] = _silence_fd1()
+        _SILENCE["depth"] += 1
+    try:
+        yield
+    finally:
+        with _SILENCE["lock"]:
+            _SILENCE["depth"] -= 1
+            saved = _SILENCE["saved"]
+            if _SILENCE["depth"] == 0 and saved is not None:
+                os.dup2(saved, 1)
+                os.close(saved)
+
+
+def _silence_fd1():
+    """A copy of descriptor 1 after pointing it at /dev/null; None when there is no stdout
+    at all (some GUI launches): nothing to silence then."""
     if sys.stdout is not None:
         sys.stdout.flush()
     try:
         saved = os.dup(1)
-    except OSError:  # no stdout at all (some GUI launches): nothing to silence
-        yield
-        return
+    except OSError:
+        return None
     with open(os.devnull, "w") as null:
         os.dup2(null.fileno(), 1)
-    try:
-        yield
-    finally:
-        os.dup2(saved, 1)
-        os.close(saved)
+    return saved

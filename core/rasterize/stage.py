@@ -4,14 +4,19 @@ reference raster when one is given).
 A run makes three passes, each with bounded memory:
 1. read every file in chunks, drop unusable points, spill the rest into per-tile files;
 2. per tile (core + halo): ground filter, binning, TIN fill of narrow gaps, max filter;
-   the tile's core is kept on disk and, for a stretch, its histogram observed;
+   the tile's core is kept on disk and, for a stretch, its histogram observed. Tiles are
+   independent, so they run on a thread per core: the cloth, the Delaunay triangulation and
+   numpy's array loops release the GIL, and each tile's arrays go to disk, not to the
+   caller, so memory grows with the threads, not with the drive;
 3. write the GeoTIFF tile by tile (band 1 intensity, band 2 ground points per cell).
 A cancel or an error anywhere leaves no output (RasterWriter writes under a temporary name).
 """
 import dataclasses
 import os
 import tempfile
+import threading
 import time
+from concurrent.futures import ThreadPoolExecutor
 from dataclasses import dataclass
 
 import numpy as np
@@ -30,6 +35,7 @@ from .reproject import Reprojection
 from .tiles import TileLayout, TileStore
 
 TILE_CELLS = 2048      # core tile edge: ~40 m at 2 cm, ~400 m at 20 cm
+THREADS = min(2, os.cpu_count() or 1)   # tiles in flight: more costs memory, gains little
 BAND_NAMES = ["intensity", "point_count"]
 EDGE = 1e-3            # cells: above float32 rounding over a tile
 
@@ -199,21 +205,38 @@ class _TileJob:
         self.encoding, self.folder = encoding, folder
         self.tiles = sorted(store.counts)
         self.ground_points = self.data_cells = self.filled_cells = 0
-        self.timings = {"ground": 0.0, "binning": 0.0, "fill": 0.0}
+        self.timings = {"ground": 0.0, "binning": 0.0, "fill": 0.0}   # summed over threads
+        self.observing = threading.Lock()
 
     def run(self, progress):
         """Pass 2: every tile's core raster, kept on disk (and observed, for a stretch)."""
         counts = self.store.counts
         total, done = sum(counts.values()), 0
         progress.step(0.0)
-        for tile in self.tiles:
-            values, cell_counts = self._raster(
-                tile, progress.sub(done / total, (done + counts[tile]) / total))
-            np.save(self._path(tile, "values"), values)
-            np.save(self._path(tile, "counts"), cell_counts)
-            self.store.remove(tile)
-            done += counts[tile]
-            progress.step(done / total)
+        quiet = progress.silent()     # threads only check for cancel; this one reports
+        pool = ThreadPoolExecutor(THREADS, thread_name_prefix="semreg-tile")
+        try:
+            for tile, result in zip(self.tiles,
+                                    pool.map(lambda t: self._tile(t, quiet), self.tiles)):
+                self._count(result)
+                done += counts[tile]
+                progress.step(done / total)
+        finally:    # an error or a cancel: the tiles not started are not started
+            pool.shutdown(cancel_futures=True)
+
+    def _tile(self, tile, progress):
+        """A tile's core raster saved to disk; its counts and timings."""
+        values, cell_counts, result = self._raster(tile, progress)
+        np.save(self._path(tile, "values"), values)
+        np.save(self._path(tile, "counts"), cell_counts)
+        self.store.remove(tile)
+        return result
+
+    def _count(self, result):
+        for key in ("ground_points", "data_cells", "filled_cells"):
+            setattr(self, key, getattr(self, key) + result[key])
+        for key, seconds in result["timings"].items():
+            self.timings[key] += seconds
 
     def write(self, output, progress):
         """Pass 3: the GeoTIFF, tile by tile (GDAL fills the tiles without points)."""
@@ -237,23 +260,27 @@ class _TileJob:
                 "nodata_cells": cells - self.data_cells - self.filled_cells}
 
     def _raster(self, tile, progress):
-        """(values, counts) of a tile's core cells, filled and max-filtered."""
+        """(values, counts) of a tile's core cells, filled and max-filtered, and what it
+        adds to the run's totals."""
         col0, row0, cols, rows = self.layout.core(tile)
         h = self.layout.halo
+        timings = {"ground": 0.0, "binning": 0.0}
         t = time.perf_counter()
         cloth = self._cloth(tile, cols, rows) if self.settings.ground == "csf" else None
-        self.timings["ground"] += time.perf_counter() - t
-        values, counts = self._bin(tile, cloth, (rows + 2 * h, cols + 2 * h), progress)
+        timings["ground"] += time.perf_counter() - t
+        values, counts = self._bin(tile, cloth, (rows + 2 * h, cols + 2 * h), timings,
+                                   progress)
         t = time.perf_counter()
         has = counts > 0
         values, filled = tin_fill(values, has, self.settings.gap, origin=(row0 - h, col0 - h))
-        self.timings["fill"] += time.perf_counter() - t
+        timings["fill"] = time.perf_counter() - t
         core = np.s_[h:h + rows, h:h + cols]
-        self.ground_points += int(counts[core].sum())
-        self.data_cells += int(np.count_nonzero(has[core]))
-        self.filled_cells += int(np.count_nonzero(filled[core]))
-        self.encoding.observe(values[core])
-        return apply_max_filter(values, self.settings.max_filter)[core], counts[core]
+        with self.observing:
+            self.encoding.observe(values[core])
+        result = {"ground_points": int(counts[core].sum()),
+                  "data_cells": int(np.count_nonzero(has[core])),
+                  "filled_cells": int(np.count_nonzero(filled[core])), "timings": timings}
+        return apply_max_filter(values, self.settings.max_filter)[core], counts[core], result
 
     def _cloth(self, tile, cols, rows):
         """The tile's ground filter, fitted to all its points (core and reach)."""
@@ -265,19 +292,18 @@ class _TileJob:
         csf.fit()
         return csf
 
-    def _bin(self, tile, cloth, shape, progress):
+    def _bin(self, tile, cloth, shape, timings, progress):
         """Accumulate the tile's ground points over its window (core + halo)."""
         g, h = self.layout.grid, self.layout.halo
         acc = accumulator(self.settings.statistic, shape)
-        n, done = self.store.counts[tile], 0
         for rec in self.store.read(tile, self.settings.chunk_size):
+            progress.check()
             t = time.perf_counter()
-            done += len(rec)
             x, y = rec["x"].astype(np.float64), rec["y"].astype(np.float64)
             if cloth is not None:
                 keep = np.flatnonzero(cloth.is_ground(x, y, rec["z"]))
                 x, y, rec = x[keep], y[keep], rec[keep]
-            self.timings["ground"] += time.perf_counter() - t
+            timings["ground"] += time.perf_counter() - t
             t = time.perf_counter()
             # float32 storage puts a point lying exactly on a cell edge (LAS coordinates are
             # quantized) a hair either side of it; EDGE sends it to the cell it starts
@@ -286,8 +312,7 @@ class _TileJob:
             inside = np.flatnonzero((col >= 0) & (col < shape[1]) & (row >= 0)
                                     & (row < shape[0]))
             acc.add(row[inside] * shape[1] + col[inside], rec["intensity"][inside])
-            self.timings["binning"] += time.perf_counter() - t
-            progress.step(done / n)
+            timings["binning"] += time.perf_counter() - t
         return acc.result()
 
     def _path(self, tile, what):

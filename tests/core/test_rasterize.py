@@ -305,6 +305,15 @@ def test_small_tiles_give_the_same_raster_as_one_tile(block, tmp_path, ground):
     assert (np.abs(a[0] - b[0]) <= 1.0).mean() > 0.999      # fill ties: a few cells
 
 
+def test_tiles_on_threads_leave_stdout_as_it_was(block, tmp_path):
+    # CSF's chatter is silenced on file descriptor 1, which every thread shares
+    before = os.fstat(1)
+    summary = rasterize_pointcloud([block], tmp_path / "t.tif", cell_size=0.1, tile_cells=32)
+    after = os.fstat(1)
+    assert summary["tiles"] >= 6
+    assert (after.st_dev, after.st_ino) == (before.st_dev, before.st_ino)
+
+
 def test_same_input_gives_the_same_raster(block, tmp_path):
     rasterize_pointcloud([block], tmp_path / "a.tif", cell_size=0.1)
     rasterize_pointcloud([block], tmp_path / "b.tif", cell_size=0.1)
