@@ -26,6 +26,7 @@ import numpy as np
 from .classes import BY_ID
 from .errors import RefusedError
 from .match.overlap import ALL
+from .match.refine import MAX_SHIFT
 from .transform import Affine
 
 OK, DOUBTFUL, FAILED = "ok", "doubtful", "failed"
@@ -39,6 +40,10 @@ MIN_MARKINGS = 2          # distinct markings that must hold aligned windows or 
 MATCHES_PER_MARKING = 2
 MARKING_GAP = 0.6         # m: paint closer than this is one marking (a crossing's stripes)
 MAX_SCALE_ERROR = 0.006   # both rasters are georeferenced: a scale off by more is a false fit
+# windows with markings on both sides that show the same paint displaced: under right
+# transforms of the robustness bench at most a fifth of them (where the segmentations draw
+# a marking differently); under one off by centimetres at one end, a third and more
+DISPLACED_SHARE = 0.3
 # windows tests that back a transform from the alignment alone: no other hypothesis of the
 # search holds windows of its own
 DECISIVE = ("resolved", "unrivalled", "collapsed")
@@ -150,10 +155,12 @@ def _judge(b):
                       "paint)")
     doubts += _support_doubts(b)
     a = b["areas"]
-    if a and a["with_markings"] >= 4 and a["displaced"] >= a["aligned"]:
+    if a and a["with_markings"] >= 4 and (a["displaced"] >= a["aligned"] or a["displaced"]
+                                          >= DISPLACED_SHARE * a["with_markings"]):
         doubts.append(f"of the {a['with_markings']} areas with markings on both sides, "
                       f"{a['displaced']} show the same paint displaced under the transform "
-                      f"and only {a['aligned']} aligned")
+                      f"(by {MAX_SHIFT:g} to {a['reach_cells']:g} cells) and "
+                      f"{a['aligned']} aligned: it is likely off in part of the area")
     return failed, doubts
 
 

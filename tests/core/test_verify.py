@@ -162,6 +162,24 @@ def test_a_hypothesis_off_aligns_few_windows_of_its_own(pair, alignment):
     assert _only(right, far) >= 6 and _only(far, right) <= RIVAL_SHARE * _only(right, far)
 
 
+def test_a_transform_off_at_one_end_shows_displaced_paint(pair, alignment):
+    """Turned by 0.3° about the data's west edge, a transform stays within a few cells of
+    the truth over half the area and is about 25 cm off at the far edge: fewer windows show
+    the same paint displaced than aligned, but a third of them do; under the truth none."""
+    truth = pair["truth_affine"]
+    x0, y0, _, y1 = _data_box(pair)
+    west = truth.apply(x0, (y0 + y1) / 2)
+    off = Affine.similarity(1.0, 0.3, about=west).compose(truth)
+    matches = _matches(truth, pair)
+    fit = fit_transform(matches.src, matches.dst, "auto")
+    rival = rival_refiner(fit, matches, pair["ortho_semantic"], pair["intensity_semantic"],
+                          coverage=pair["intensity"], search=alignment.search)
+    for transform, displaced in ((truth, False), (off, True)):
+        v = verify(transform, alignment, _matches(transform, pair), rival=rival)
+        assert any("displaced" in r for r in v["reasons"]) == displaced, v["reasons"]
+    assert v["verdict"] != OK and v["areas"]["displaced"] < v["areas"]["aligned"], v["areas"]
+
+
 def test_too_little_paint_is_refused_naming_the_side(pair, tmp_path):
     empty = str(tmp_path / "empty.gpkg")
     write_layer(empty, "markings", "Polygon", [("class_id", int)], [], "")
