@@ -86,7 +86,7 @@ def _dask(fn, specs, workers, scheduler, progress, on_result):
         cluster = LocalCluster(n_workers=n, threads_per_worker=1, processes=True,
                                dashboard_address=None, silence_logs=40)
         client = Client(cluster)
-        client.run(_one_thread)    # one core per worker: OpenCV's own pool would oversubscribe
+        client.run(_one_thread)
     try:
         about = {"engine": "dask", "scheduler": scheduler or "local",
                  "workers": len(client.scheduler_info()["workers"])}
@@ -98,9 +98,14 @@ def _dask(fn, specs, workers, scheduler, progress, on_result):
 
 
 def _one_thread():
+    """A local cluster has a worker per core: OpenCV's pool and the rasterizer's tile
+    threads would oversubscribe them."""
     import cv2
 
+    from ..rasterize import stage
+
     cv2.setNumThreads(1)
+    stage.THREADS = 1
 
 
 def worker_python():
