@@ -13,9 +13,17 @@ import cv2
 import numpy as np
 
 from ..classes import class_id
-from .standards import ARROW_LENGTH, ARROW_MAX, ARROW_SHAFT, DIGIT_HEIGHT, DIGIT_MAX
+from .standards import (ARROW_LENGTH, ARROW_MAX, ARROW_SHAFT, BAR_WIDTH, DIGIT_HEIGHT,
+                        DIGIT_MAX, LINE_WIDTH)
 
 BAR_STROKE = 0.28    # m: bars (stop lines, crossing stripes) are wider than lines
+# a worn bar's ragged paint lowers its stroke below BAR_STROKE, but its rectangle stays wider
+# than any line with its blur (0.30 m + 0.1 m, and a pixel more for the staircase: at 5 cm a
+# curved 0.26 m edge line measures 0.41 m) and solidly filled, and its stroke as wide as the
+# narrowest bar painted (two lines of a double line merged into one part have each line's
+# stroke, 0.16 m in bench_segment's randomized intensity)
+WORN_BAR = (LINE_WIDTH[1] + 0.1, BAR_WIDTH[1] + 0.2)
+WORN_STROKE = BAR_WIDTH[0]
 THICK_SHARE = 0.05   # lines and outlines have (almost) no pixel in a thick stroke
 BIG_HOLE = 1.5       # m²: a hole this big makes an outline box (a waiting zone)
 BOX_INSIDE = 0.4     # of its rectangle a box's hole fills at least (a ladder crossing's
@@ -64,6 +72,8 @@ def kind(part, cell):
             and ARROW_STROKE <= stroke <= 0.6 and fill <= 0.65 \
             and not _holed(part, _scale(part)) and arrow_class(part, cell) is not None:
         return "arrow"
+    if _worn_bar(part, cell):
+        return "bar"
     if thin and stroke < BAR_STROKE and DIGIT_HEIGHT[0] <= L <= DIGIT_MAX \
             and _least_digit_width(L) <= W <= 1.6 and fill <= 0.75:
         return "text"
@@ -75,6 +85,14 @@ def kind(part, cell):
     if thin and stroke < BAR_STROKE and W <= 0.4 and L >= 0.8 and fill >= 0.5:
         return "line"
     return None
+
+
+def _worn_bar(part, cell):
+    """True for a stripe or stop line worn ragged: wider than any line, solidly filled, long
+    (a digit's strokes leave most of its rectangle bare, a line is narrower)."""
+    return WORN_STROKE <= part.stroke < BAR_STROKE \
+        and WORN_BAR[0] + cell[0] <= part.width <= WORN_BAR[1] \
+        and part.fill >= 0.7 and part.length >= max(1.0, 2.5 * part.width)
 
 
 def _least_digit_width(height):

@@ -9,7 +9,7 @@ import numpy as np
 from semantic_registration.core.classes import class_id
 from semantic_registration.core.segment.parts import find_parts
 from semantic_registration.core.segment.rules import classify
-from semantic_registration.core.segment.shapes import arrow_class, kind
+from semantic_registration.core.segment.shapes import BAR_STROKE, arrow_class, kind
 
 CELL = (0.02, 0.02)
 DATA = Path(__file__).parent.parent / "data"
@@ -241,3 +241,29 @@ def test_a_ladder_crossing_is_no_outline_box():
     cv2.rectangle(box, (_px(0.5), _px(0.5)), (_px(4.5), _px(3.0)), 1, _px(0.15))
     assert kind(max(_parts(ladder), key=lambda p: p.area), CELL) != "zone"
     assert kind(max(_parts(box), key=lambda p: p.area), CELL) == "zone"
+
+
+def test_a_crossing_worn_ragged_is_a_crossing_and_a_bridged_double_line_no_bar():
+    """Wear bites into a stripe's edges (seed 1028 of the robustness bench, a 0.45 m zebra):
+    its stroke falls below a bar's, and the stripes came out as the characters of a speed
+    limit. Wider than any line and solidly filled, they are bars, and five make a crossing.
+    Two lines of a double line bridged by paint are as wide and as full, but each keeps its
+    line's stroke: no bar."""
+    rng = np.random.default_rng(1)
+    mask = np.zeros((_px(6), _px(5)), np.uint8)
+    for k in range(5):
+        y = 1.0 + 0.86 * k
+        cv2.rectangle(mask, (_px(1.0), _px(y)), (_px(4.0), _px(y + 0.45)), 1, -1)
+        for edge in (y, y + 0.45):
+            for x in rng.uniform(1.0, 4.0, 18):
+                cv2.circle(mask, (_px(x), _px(edge)), int(rng.integers(3, 7)), 0, -1)
+    stripes = _parts(mask.astype(bool))
+    assert sum(p.stroke < BAR_STROKE for p in stripes) >= 3
+    assert [m.class_id for m in classify(stripes, CELL)] == [class_id("pedestrian_crossing")]
+    double = np.zeros((_px(2), _px(8)), np.uint8)
+    for y in (0.8, 1.12):
+        cv2.rectangle(double, (_px(1.0), _px(y)), (_px(7.0), _px(y + 0.12)), 1, -1)
+    for x in np.arange(1.0, 7.0, 0.25):
+        cv2.rectangle(double, (_px(x), _px(0.8)), (_px(x + 0.12), _px(1.24)), 1, -1)
+    (part,) = _parts(double.astype(bool))
+    assert part.width > 0.4 and part.fill > 0.7 and kind(part, CELL) != "bar"
