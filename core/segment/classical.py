@@ -39,8 +39,8 @@ import cv2
 import numpy as np
 
 from .colour import not_paint, paint_hue
-from .extract import (EDGE_KEEP, MIN_BLUR, brightness, contrast_scale, paint_mask,
-                      undo_max_filter)
+from .extract import (EDGE_KEEP, GROW_TEXTURE, MIN_BLUR, brightness, contrast_scale,
+                      paint_mask, undo_max_filter)
 from .parts import find_parts, measure
 from .rules import classify
 from .shapes import BAR_STROKE, BIG_HOLE, SHAFT_MAX, kind
@@ -121,8 +121,9 @@ class ClassicalSegmenter:
                               hue, cell):
             parts += _decompose(p, logb, hue, cell, contrast)
         least = MIN_CONTRAST * contrast_scale(min(cell))
-        parts = [p for p in parts if p.colour != "white" or _stands_out(p, least, tex, cell)]
-        markings = classify(parts, cell, bare)
+        out = [p.colour != "white" or _stands_out(p, least, tex, cell) for p in parts]
+        faint = [p for p, o in zip(parts, out) if not o and _clear_of_grain(p, tex)]
+        markings = classify([p for p, o in zip(parts, out) if o], cell, bare, faint)
         for m in markings:
             for p in m.parts:
                 _refine_edge(p, contrast, self.edge_level, min(cell))
@@ -137,6 +138,17 @@ def _stands_out(part, least, tex, cell):
     shape = kind(part, cell)
     need = least if shape == "text" else _least(least, part, tex)
     return part.contrast >= (ARROW_CONTRAST * need if shape == "arrow" else need)
+
+
+def _clear_of_grain(part, tex):
+    """True if a part too faint for paint on its own still stands as far above the ground as
+    the paint mask's extent reaches (GROW_TEXTURE times the finest texture in its box): worn
+    paint that a marking beside it may vouch for (rules.classify). No texture measured (an
+    intensity raster, coarse cells): False."""
+    if tex is None:
+        return False
+    c0, r0, w, h = part.box
+    return part.contrast >= GROW_TEXTURE * float(tex[r0:r0 + h, c0:c0 + w].min())
 
 
 def _least(least, part, tex):

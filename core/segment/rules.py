@@ -6,9 +6,11 @@ crossing); lines are sorted by pairing (double lines), colour (orthos) and lengt
 come in rows. Symbols that stand alone — stop lines, arrows — are only kept with road
 context: a line, crossing or waiting zone close by, or for a stop line a number in its lane
 (roof edges and façade bands are bright bars too, but no lane line runs beside them, nor
-a row of digits). A line's pieces are dashes only where the road beyond their ends is seen
-bare: pieces that end at a crown, a car or a hole in the data are what is seen of a
-continuous line, however regular the trees that cut it.
+a row of digits); a single white digit upright in a stop line's span and that line vouch
+for each other, and worn paint too faint to count alone counts beside such a partner. A
+line's pieces are dashes only where the road beyond their ends is seen bare: pieces that
+end at a crown, a car or a hole in the data are what is seen of a continuous line, however
+regular the trees that cut it.
 """
 from collections import defaultdict
 from dataclasses import dataclass
@@ -34,6 +36,7 @@ CHAIN_GAP = DASH_GAP[1]  # m: pieces of one line (or dashes of one lane line) ar
 DASH_SPREAD = 0.25       # dashes of one line differ in length by less than this share
 CONTEXT = 10.0           # m: a stop line or an arrow has a line or crossing this close
 ACROSS = np.radians(60.0)  # at least this far off parallel counts as across
+UPRIGHT = np.pi / 2 - ANGLE_TOL   # a number's digits stand this far off its stop line
 ZONE = class_id("motorcycle_waiting_zone")
 STRAIGHT = class_id("straight_arrow")
 FULL_CONTRAST = 0.7      # log contrast of fresh paint; scores fall below it
@@ -51,9 +54,11 @@ class Marking:
     parts: list
 
 
-def classify(parts, cell, bare=None):
+def classify(parts, cell, bare=None, faint=()):
     """Markings (each one or more parts) among `parts`; parts that fit no class are left out.
-    `bare`: the window's road seen to hold no paint (None: every line's ends count as seen)."""
+    `bare`: the window's road seen to hold no paint (None: every line's ends count as seen).
+    `faint`: parts too faint for paint on their own, kept only as a stop line or a number's
+    character that a partner which is not faint vouches for (_lane_pairs)."""
     by_kind = defaultdict(list)
     for p in parts:
         by_kind[kind(p, cell)].append(p)
@@ -70,10 +75,20 @@ def classify(parts, cell, bare=None):
     # the lane runs along travel into it (on a narrow street the only other paint); a bar on
     # the axis of a line is that line drawn fat (an edge line merged with its kerb at coarse
     # cells)
-    stops = _near([_marking(class_id("stop_line"), [b], b.fill) for b in bars
-                   if STOP[0] <= b.length <= STOP[1]
-                   and not any(collinear(b, q, CHAIN_GAP) for q in by_kind["line"])],
+    bars = [b for b in bars if _stop_shaped(b, by_kind["line"])]
+    stops = _near([_marking(class_id("stop_line"), [b], b.fill) for b in bars],
                   [m for m in context if m.class_id != ZONE] + texts, across=True)
+    # a number's digit and its stop line vouch for each other, worn paint too faint alone
+    # beside a partner that is not
+    faint_bars = [p for p in faint if kind(p, cell) == "bar" and _stop_shaped(p, by_kind["line"])]
+    faint_chars = [p for p in faint if kind(p, cell) == "text"]
+    paired_bars, paired_chars = _lane_pairs(bars + faint_bars, by_kind["text"] + faint_chars,
+                                            {id(p) for p in faint})
+    stops += [_marking(class_id("stop_line"), [b], b.fill) for b in paired_bars
+              if not any(b is m.parts[0] for m in stops)]
+    in_rows = {id(p) for m in texts for p in m.parts}
+    texts += [_marking(class_id("speed_limit_text"), [c], 1.0) for c in paired_chars
+              if id(c) not in in_rows]
     # an arrow stands in a lane: not inside a crossing (a stripe's broken end), nor hugging
     # a line (a kerb strip with a blob stuck on)
     inside = shapely.MultiPolygon([_rect(b) for m in crossings for b in m.parts]).convex_hull \
@@ -95,6 +110,37 @@ def _texts(chars, lines):
     taken = {id(q) for g in groups for q in g}
     return ([_marking(class_id("speed_limit_text"), g, 1.0) for g in groups],
             [q for q in lines if id(q) not in taken])
+
+
+def _stop_shaped(bar, lines):
+    """True if a bar is as long as a stop line and not on the axis of a line."""
+    return STOP[0] <= bar.length <= STOP[1] and not any(collinear(bar, q, CHAIN_GAP)
+                                                        for q in lines)
+
+
+def _lane_pairs(bars, chars, faint):
+    """(bars, characters) that vouch for each other: a number painted in the lane before
+    its stop line (on a narrow street the only paint, the number's other digits perhaps
+    under a car or a crown), a white character within CONTEXT of a bar, upright to it and
+    within its span (_in_lane; a car's coloured rim is no digit). Two parts whose ids are in
+    `faint` (too faint for paint alone) do not vouch for each other."""
+    found_bars, found_chars = {}, {}
+    for b in bars:
+        for c in chars:
+            if id(b) in faint and id(c) in faint or c.colour != "white":
+                continue
+            if _rect(b).distance(_rect(c)) <= CONTEXT and _in_lane(c, b):
+                found_bars[id(b)], found_chars[id(c)] = b, c
+    return list(found_bars.values()), list(found_chars.values())
+
+
+def _in_lane(c, b):
+    """True if character `c` stands upright to bar `b` (digits along the lane, its stop line
+    across it; a shadow's ragged edge meets a sunlit strip at any angle) and across travel
+    within the bar's span (a kerb's strip or a car's rim beside the lane is not)."""
+    if angle_diff(b.angle, c.angle) < UPRIGHT:
+        return False
+    return abs(np.subtract(c.centre, b.centre) @ b.axis) + c.width / 2 <= b.length / 2
 
 
 def _crossings(bars):

@@ -26,7 +26,8 @@ from semantic_registration.core.segment.extract import (log_contrast, paint_mask
 from semantic_registration.core.segment.source import open_source
 from semantic_registration.core.synthetic.layout import DEPTH, make_layout
 from semantic_registration.core.synthetic.ortho import covered_area
-from semantic_registration.core.synthetic.scene import SceneParams, generate_scene
+from semantic_registration.core.synthetic.scene import (SceneParams, generate_scene,
+                                                        random_scene_params)
 from semantic_registration.core.vector_io import read_layer
 
 
@@ -132,6 +133,19 @@ def test_a_narrow_street_s_stop_line_and_speed_limit_are_found_in_intensity(narr
     register on)."""
     iou = _evaluate(narrow_scene, "intensity", tmp_path)[0]
     assert iou["stop_line"] > 0.8 and iou["speed_limit_text"] > 0.4
+
+
+@pytest.mark.parametrize("seed", [1004, 1039])
+def test_a_narrow_street_s_stop_line_and_speed_limit_are_found_in_the_ortho(seed, tmp_path):
+    """Randomized narrow streets whose number and stop line are the only paint: in 1004 the
+    stop line is clear but the number's worn digits, half under a crown, stand under the
+    floor characters need; in 1039 the digits are clear (no two make a row: one is broken
+    by a shadow) but the worn stop line is fainter than paint alone must be. Each vouches for
+    the other (nothing was found before: too few markings to register on)."""
+    paths = generate_scene(str(tmp_path / "scene"), random_scene_params(
+        seed, layout="narrow", rotation_max=30.0, shift_max=3.0))
+    iou = _evaluate(paths, "ortho", tmp_path)[0]
+    assert iou["stop_line"] > 0.8 and iou["speed_limit_text"] > 0.25
 
 
 def test_window_seams_do_not_change_the_result(scene, tmp_path):

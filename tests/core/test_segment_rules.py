@@ -241,3 +241,30 @@ def test_a_ladder_crossing_is_no_outline_box():
     cv2.rectangle(box, (_px(0.5), _px(0.5)), (_px(4.5), _px(3.0)), 1, _px(0.15))
     assert kind(max(_parts(ladder), key=lambda p: p.area), CELL) != "zone"
     assert kind(max(_parts(box), key=lambda p: p.area), CELL) == "zone"
+
+
+def test_a_lone_digit_in_the_lane_before_a_stop_line_and_the_line_vouch_for_each_other():
+    """On a narrow street a number and its stop line may be the only paint, the number's
+    other digits under a car: a digit upright to the bar and within its span makes both a
+    number and a stop line; the same digit off the bar's span (a strip along the kerb) is
+    neither. A faint digit counts beside a bar that is not faint; two faint parts do not
+    vouch for each other."""
+    def parts(digit_y):
+        mask = np.zeros((_px(5), _px(12)), np.uint8)
+        cv2.rectangle(mask, (_px(9.8), _px(1.0)), (_px(10.2), _px(3.5)), 1, -1)   # stop line
+        cv2.rectangle(mask, (_px(4.0), _px(digit_y)), (_px(7.0), _px(digit_y + 0.8)), 1,
+                      _px(0.18))                                                 # a 0
+        found = _parts(mask.astype(bool))
+        return [p for p in found if kind(p, CELL) == "bar"], \
+            [p for p in found if kind(p, CELL) == "text"]
+
+    def names(markings):
+        return sorted(m.class_id for m in markings)
+    both = sorted([class_id("stop_line"), class_id("speed_limit_text")])
+    bar, digit = parts(1.6)
+    assert len(bar) == len(digit) == 1
+    assert names(classify(bar + digit, CELL)) == both
+    assert names(classify(bar, CELL, faint=digit)) == both
+    assert names(classify([], CELL, faint=bar + digit)) == []
+    bar, digit = parts(3.2)
+    assert names(classify(bar + digit, CELL)) == []
