@@ -78,23 +78,29 @@ def classify(parts, cell, bare=None, faint=()):
     bars = [b for b in bars if _stop_shaped(b, by_kind["line"])]
     stops = _near([_marking(class_id("stop_line"), [b], b.fill) for b in bars],
                   [m for m in context if m.class_id != ZONE] + texts, across=True)
-    # a number's digit and its stop line vouch for each other, worn paint too faint alone
-    # beside a partner that is not
+    # an arrow or a lone digit stands in a lane: not inside a crossing (a stripe's broken
+    # end, a ladder's faint rail)
+    inside = shapely.MultiPolygon([_rect(b) for m in crossings for b in m.parts]).convex_hull \
+        if crossings else None
+
+    def off_crossings(p):
+        return inside is None or not inside.contains(shapely.Point(p.centre))
+    # a bar with no other context and a digit of the number before it vouch for each other,
+    # worn paint too faint alone beside a partner that is not (where lines or crossings
+    # support the stop line, what stands before it is more often a broken arrow)
+    lone = [b for b in bars if not any(b is m.parts[0] for m in stops)]
     faint_bars = [p for p in faint if kind(p, cell) == "bar" and _stop_shaped(p, by_kind["line"])]
-    faint_chars = [p for p in faint if kind(p, cell) == "text"]
-    paired_bars, paired_chars = _lane_pairs(bars + faint_bars, by_kind["text"] + faint_chars,
-                                            {id(p) for p in faint})
-    stops += [_marking(class_id("stop_line"), [b], b.fill) for b in paired_bars
-              if not any(b is m.parts[0] for m in stops)]
+    chars = [p for p in by_kind["text"] + [q for q in faint if kind(q, cell) == "text"]
+             if off_crossings(p)]
+    paired_bars, paired_chars = _lane_pairs([b for b in lone + faint_bars if off_crossings(b)],
+                                            chars, {id(p) for p in faint})
+    stops += [_marking(class_id("stop_line"), [b], b.fill) for b in paired_bars]
     in_rows = {id(p) for m in texts for p in m.parts}
     texts += [_marking(class_id("speed_limit_text"), [c], 1.0) for c in paired_chars
               if id(c) not in in_rows]
-    # an arrow stands in a lane: not inside a crossing (a stripe's broken end), nor hugging
-    # a line (a kerb strip with a blob stuck on)
-    inside = shapely.MultiPolygon([_rect(b) for m in crossings for b in m.parts]).convex_hull \
-        if crossings else None
+    # nor does a straight arrow hug a line (a kerb strip with a blob stuck on)
     arrows = [_marking(arrow_class(p, cell), [p], 1.0) for p in by_kind["arrow"]
-              if inside is None or not inside.contains(shapely.Point(p.centre))]
+              if off_crossings(p)]
     arrows = _near([m for m in arrows if m.class_id != STRAIGHT
                     or _clear_of(m.parts[0], by_kind["line"])], context + stops)
     return context + stops + arrows + texts
