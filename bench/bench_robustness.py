@@ -9,7 +9,8 @@ occluders, sensors; core/synthetic/scene.random_scene_params) from its seed, 40 
 every scene is printed. Each is registered with `semreg:register` through qgis_process with
 the defaults and the prior a user would give (MAX_OFFSET=3, MAX_ROTATION=30, the defaults),
 with its control points. Per scene: exit code, verdict, check-point RMSE of the transform
-against the truth (the one written, or for a refused run the one it refused), and why.
+against the truth (the one written, or for a refused run the one it refused; a scene
+without control points is checked on a grid over its point cloud), and why.
 
 Goals (issue 12): check RMSE ≤ 2 cm in ≥ 95 % of scenes; no scene that misses by more than
 10 cm ends with verdict `ok` or exit 0. Printed at the end: per rotation band and per layout,
@@ -25,6 +26,7 @@ import sys
 import time
 from concurrent.futures import ThreadPoolExecutor
 
+import laspy
 import numpy as np
 from register_call import command, register_params
 from semantic_registration.core.controlpoints import read_gpkg
@@ -57,11 +59,21 @@ def register(scene_folder, run_folder):
     return done.returncode, (why[-1] if why else ""), time.perf_counter() - t
 
 
-def check_rmse(scene_folder, transform):
-    """RMSE 2D of the check points (and control points: all are truth) under `transform`."""
+def check_rmse(scene_folder, transform, truth):
+    """RMSE 2D of the check points (and control points: all are truth) under `transform`;
+    a scene whose markings left no control point (its corners worn or hidden) is checked on
+    a 9 × 9 grid over the point cloud's extent against the truth instead."""
     points, _ = read_gpkg(os.path.join(scene_folder, "control_points.gpkg"))
-    d = [np.hypot(*np.subtract(transform.apply(p.src_x, p.src_y), (p.dst_x, p.dst_y)))
-         for p in points]
+    if points:
+        src = np.array([(p.src_x, p.src_y) for p in points])
+        dst = np.array([(p.dst_x, p.dst_y) for p in points])
+    else:
+        with laspy.open(os.path.join(scene_folder, "pointcloud.laz")) as reader:
+            (x0, y0, _), (x1, y1, _) = reader.header.mins, reader.header.maxs
+        gx, gy = np.meshgrid(np.linspace(x0, x1, 9), np.linspace(y0, y1, 9))
+        src = np.column_stack([gx.ravel(), gy.ravel()])
+        dst = np.column_stack(truth.apply(*src.T))
+    d = np.hypot(*(np.column_stack(transform.apply(*src.T)) - dst).T)
     return float(np.sqrt(np.mean(np.square(d))))
 
 
@@ -69,7 +81,8 @@ def outcome(scene_folder, run_folder, code, why, seconds):
     """One scene's record: the draw, the verdict and the error of what the run produced."""
     with open(os.path.join(scene_folder, "scene.json"), encoding="utf-8") as fh:
         drawn = json.load(fh)
-    truth = read_transform_json(os.path.join(scene_folder, "truth_transform.json"))[2]
+    truth_affine, _, truth = read_transform_json(os.path.join(scene_folder,
+                                                              "truth_transform.json"))
     rec = {"seed": drawn["params"]["seed"], "layout": drawn["style"]["layout"],
            "family": drawn["style"]["markings"]["family"],
            "crossing": drawn["style"]["markings"]["crossing"],
@@ -80,8 +93,8 @@ def outcome(scene_folder, run_folder, code, why, seconds):
         with open(verification, encoding="utf-8") as fh:
             v = json.load(fh)
         found = Affine(*(v["transform"][k] for k in "abcdef"))
-        rec.update(verdict=v["verdict"], reasons=v["reasons"], check=check_rmse(scene_folder,
-                                                                                found))
+        rec.update(verdict=v["verdict"], reasons=v["reasons"],
+                   check=check_rmse(scene_folder, found, truth_affine))
     else:
         rec["verdict"] = "refused before a transform"
     return rec
