@@ -31,11 +31,6 @@ class Progress:
         self.check()
         self.set(fraction)
 
-    def silent(self):
-        """A Progress that checks for cancel like this one and reports nothing: for work
-        running beside the thread that reports."""
-        return Progress(None, self._is_cancelled)
-
     def sub(self, lo, hi):
         """A Progress covering fractions lo..hi of this one."""
         span = self.end - self.start

@@ -210,17 +210,12 @@ class _TileJob:
 
     def run(self, progress):
         """Pass 2: every tile's core raster, kept on disk (and observed, for a stretch)."""
-        counts = self.store.counts
-        total, done = sum(counts.values()), 0
         progress.step(0.0)
-        quiet = progress.silent()     # threads only check for cancel; this one reports
+        shared = _Binned(progress, sum(self.store.counts.values()))
         pool = ThreadPoolExecutor(THREADS, thread_name_prefix="semreg-tile")
         try:
-            for tile, result in zip(self.tiles,
-                                    pool.map(lambda t: self._tile(t, quiet), self.tiles)):
+            for result in pool.map(lambda t: self._tile(t, shared), self.tiles):
                 self._count(result)
-                done += counts[tile]
-                progress.step(done / total)
         finally:    # an error or a cancel: the tiles not started are not started
             pool.shutdown(cancel_futures=True)
 
@@ -297,7 +292,7 @@ class _TileJob:
         g, h = self.layout.grid, self.layout.halo
         acc = accumulator(self.settings.statistic, shape)
         for rec in self.store.read(tile, self.settings.chunk_size):
-            progress.check()
+            progress.advance(len(rec))
             t = time.perf_counter()
             x, y = rec["x"].astype(np.float64), rec["y"].astype(np.float64)
             if cloth is not None:
@@ -317,3 +312,18 @@ class _TileJob:
 
     def _path(self, tile, what):
         return os.path.join(self.folder, f"{what}_{tile}.npy")
+
+
+class _Binned:
+    """Progress of pass 2 over all tile threads, by points taken up: reported under a lock,
+    so it only grows whichever thread reports."""
+
+    def __init__(self, progress, total):
+        self.progress, self.total, self.done = progress, total, 0
+        self.lock = threading.Lock()
+
+    def advance(self, points):
+        """Check for cancel, then count `points` more as taken up and report."""
+        with self.lock:
+            self.done += points
+            self.progress.step(self.done / self.total)

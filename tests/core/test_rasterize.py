@@ -491,6 +491,15 @@ def test_progress_runs_to_100(block, tmp_path):
     assert seen[-1] == 100.0 and seen == sorted(seen)
 
 
+def test_progress_moves_within_a_tile(block, tmp_path):
+    # tiles run on threads, yet a drive of one tile still reports as its chunks are binned
+    seen = []
+    summary = rasterize_pointcloud([block], tmp_path / "out.tif", cell_size=0.1,
+                                   chunk_size=20_000, progress=Progress(report=seen.append))
+    assert summary["tiles"] == 1
+    assert len({p for p in seen if 50 < p < 95}) >= 3 and seen == sorted(seen)
+
+
 # ---------------------------------------------------------------- real data (IGN)
 
 def _ign(realdata):
