@@ -41,8 +41,8 @@ MATCHES_PER_MARKING = 2
 MARKING_GAP = 0.6         # m: paint closer than this is one marking (a crossing's stripes)
 MAX_SCALE_ERROR = 0.006   # both rasters are georeferenced: a scale off by more is a false fit
 # windows with markings on both sides that show the same paint displaced: under right
-# transforms of the robustness bench at most a fifth of them (where the segmentations draw
-# a marking differently); under one off by centimetres at one end, a third and more
+# transforms of the robustness bench at most 22 % of them (where the segmentations draw a
+# marking differently); under seed 1021's transform, 7 cm off at one end, 31 %
 DISPLACED_SHARE = 0.3
 # windows tests that back a transform from the alignment alone: no other hypothesis of the
 # search holds windows of its own

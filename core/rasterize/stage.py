@@ -5,9 +5,10 @@ A run makes three passes, each with bounded memory:
 1. read every file in chunks, drop unusable points, spill the rest into per-tile files;
 2. per tile (core + halo): ground filter, binning, TIN fill of narrow gaps, max filter;
    the tile's core is kept on disk and, for a stretch, its histogram observed. Tiles are
-   independent, so they run on a thread per core: the cloth, the Delaunay triangulation and
-   numpy's array loops release the GIL, and each tile's arrays go to disk, not to the
-   caller, so memory grows with the threads, not with the drive;
+   independent, so they run on a thread per core (OpenCV's triangulation and numpy's
+   array loops release the GIL: 10 M points took 10.2–11.1 s on one thread, 7.8–8.5 s on
+   two), and each tile's arrays go to disk, not to the caller, so memory grows with the
+   threads, not with the drive;
 3. write the GeoTIFF tile by tile (band 1 intensity, band 2 ground points per cell).
 A cancel or an error anywhere leaves no output (RasterWriter writes under a temporary name).
 """

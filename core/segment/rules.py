@@ -59,9 +59,7 @@ def classify(parts, cell, bare=None, faint=()):
     `bare`: the window's road seen to hold no paint (None: every line's ends count as seen).
     `faint`: parts too faint for paint on their own, kept only as a stop line or a number's
     character that a partner which is not faint vouches for (_lane_pairs)."""
-    by_kind = defaultdict(list)
-    for p in parts:
-        by_kind[kind(p, cell)].append(p)
+    by_kind, faint_kind = _by_kind(parts, cell), _by_kind(faint, cell)
     context = [_marking(class_id("motorcycle_waiting_zone"), [p], 1.0) for p in by_kind["zone"]]
     # squares in single rows are the broken edges of a dotted pedestrian crossing (a
     # crossing's depth apart, farther than a bicycle crossing's two rows)
@@ -89,9 +87,8 @@ def classify(parts, cell, bare=None, faint=()):
     # worn paint too faint alone beside a partner that is not (where lines or crossings
     # support the stop line, what stands before it is more often a broken arrow)
     lone = [b for b in bars if not any(b is m.parts[0] for m in stops)]
-    faint_bars = [p for p in faint if kind(p, cell) == "bar" and _stop_shaped(p, by_kind["line"])]
-    chars = [p for p in by_kind["text"] + [q for q in faint if kind(q, cell) == "text"]
-             if off_crossings(p)]
+    faint_bars = [p for p in faint_kind["bar"] if _stop_shaped(p, by_kind["line"])]
+    chars = [p for p in by_kind["text"] + faint_kind["text"] if off_crossings(p)]
     paired_bars, paired_chars = _lane_pairs([b for b in lone + faint_bars if off_crossings(b)],
                                             chars, {id(p) for p in faint})
     stops += [_marking(class_id("stop_line"), [b], b.fill) for b in paired_bars]
@@ -104,6 +101,14 @@ def classify(parts, cell, bare=None, faint=()):
     arrows = _near([m for m in arrows if m.class_id != STRAIGHT
                     or _clear_of(m.parts[0], by_kind["line"])], context + stops)
     return context + stops + arrows + texts
+
+
+def _by_kind(parts, cell):
+    """{shapes.kind: the parts of that kind, in their order}."""
+    by_kind = defaultdict(list)
+    for p in parts:
+        by_kind[kind(p, cell)].append(p)
+    return by_kind
 
 
 def _texts(chars, lines):
