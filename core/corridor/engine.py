@@ -98,14 +98,14 @@ def _dask(fn, specs, workers, scheduler, progress, on_result):
 
 
 def _one_thread():
-    """A local cluster has a worker per core: OpenCV's pool and the rasterizer's tile
-    threads would oversubscribe them."""
+    """A local cluster has a worker per core: OpenCV's pool and the stages' own threads
+    (core/threads.py) would oversubscribe them."""
     import cv2
 
-    from ..rasterize import stage
+    from .. import threads
 
     cv2.setNumThreads(1)
-    stage.THREADS = 1
+    threads.THREADS = 1
 
 
 def worker_python():

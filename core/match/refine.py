@@ -37,6 +37,7 @@ import numpy as np
 from ..errors import EstimationError, OverlapError
 from ..estimate import AUTO, fit_transform, fit_weighted
 from ..matches import Matches
+from .. import threads
 from ..progress import NO_PROGRESS
 from .render import Side
 from .sources import RasterSource, check_same_crs
@@ -255,12 +256,9 @@ def window_pairs(reference_semantic, target_semantic, transform, *, coverage=Non
     reference point at its centre, the target point the dense alignment puts there, and how
     well the window fixes that shift in each direction (its paint edges' structure tensor,
     trace 1). Windows shifted by more than `max_shift` cells are not believed."""
-    ref = RasterSource(reference_semantic, "reference semantic", "classes")
-    tgt = RasterSource(target_semantic, "target semantic", "classes")
-    data = RasterSource(coverage, "target", "image") if coverage else None
+    ref, tgt, data = _sources(reference_semantic, target_semantic, coverage)
     check_same_crs([s for s in (ref, tgt, data) if s])
     cell = cell or max(ref.grid.dx, ref.grid.dy, tgt.grid.dx, tgt.grid.dy)
-    sides = (Side(None, ref, "paint", cell), Side(None, tgt, "paint", cell))
     summary = {"windows": 0, "with_markings": 0, "aligned": 0, "window_m": window,
                "cell_size": cell}
     try:
@@ -269,12 +267,16 @@ def window_pairs(reference_semantic, target_semantic, transform, *, coverage=Non
         return WindowPairs(np.zeros((0, 2)), np.zeros((0, 2)), np.zeros((0, 2, 2)), summary, [])
     size = max(round(window / cell), MIN_WINDOW_CELLS)
     windows = plan_windows(grid, size, size // 2 - 1)     # overlapping by about half
-    visit = range(len(windows)) if visit is None else visit
+    visit = _with_paint(ref, windows, 2 * cell) if visit is None else visit
     to_target = transform.inverse()
+    readers = threads.PerThread(lambda: _readers(reference_semantic, target_semantic,
+                                                 coverage, cell))
+    aligned = threads.in_order(lambda i: _align_window(*readers.get(), windows[i].grid,
+                                                       to_target, cell, max_shift),
+                               visit, threads.THREADS, "semreg-window")
     pairs, marked = [], []
-    for k, i in enumerate(visit):
+    for k, (i, pair) in enumerate(zip(visit, aligned)):
         progress.check()
-        pair = _align_window(sides, data, windows[i].grid, to_target, cell, max_shift)
         if pair is not None:
             marked.append(i)
         if pair:
@@ -284,6 +286,39 @@ def window_pairs(reference_semantic, target_semantic, transform, *, coverage=Non
     src, dst, info = (np.reshape([p[i] for p in pairs], shape)
                       for i, shape in enumerate(((-1, 2), (-1, 2), (-1, 2, 2))))
     return WindowPairs(src, dst, info, summary, marked)
+
+
+def _sources(reference_semantic, target_semantic, coverage):
+    return (RasterSource(reference_semantic, "reference semantic", "classes"),
+            RasterSource(target_semantic, "target semantic", "classes"),
+            RasterSource(coverage, "target", "image") if coverage else None)
+
+
+def _readers(reference_semantic, target_semantic, coverage, cell):
+    """Both sides (paint, at the common cell) and the coverage source, opened anew: one
+    set per thread (threads.PerThread)."""
+    ref, tgt, data = _sources(reference_semantic, target_semantic, coverage)
+    return (Side(None, ref, "paint", cell), Side(None, tgt, "paint", cell)), data
+
+
+def _with_paint(reference, windows, margin):
+    """Indices of the windows whose footprint, and `margin` around it, holds a marked cell
+    of the reference semantic raster. The others would render black and be skipped anyway;
+    most windows over a drive hold no paint, and rendering them cost half of a pass (9.8 of
+    a 5 904-window pass's seconds at 2 cm, 10 M points, 160 m)."""
+    blocks, grid = reference.marked_blocks()
+    total = cv2.integral(blocks.astype(np.uint8))
+    keep = []
+    for w in windows:
+        x0, y0, x1, y1 = w.grid.bounds
+        got = grid.pixel_window((x0 - margin, y0 - margin, x1 + margin, y1 + margin))
+        if got is None:
+            continue
+        c0, r0, cols, rows = got
+        c1, r1 = c0 + cols, r0 + rows
+        if total[r1, c1] - total[r0, c1] - total[r1, c0] + total[r0, c0] > 0:
+            keep.append(w.index)
+    return keep
 
 
 def _align_window(sides, data, grid, to_target, cell, max_shift):

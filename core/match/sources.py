@@ -51,6 +51,24 @@ class RasterSource:
                    g.crs_wkt)
         return (planes[0] if len(planes) == 1 else np.stack(planes)), box
 
+    def marked_blocks(self, block=8, strip_pixels=1 << 24):
+        """(bool array, its Grid): per `block` × `block` pixels of a classes raster, whether
+        any of them holds a class. Read in strips of whole rows (about `strip_pixels` each),
+        so memory stays bounded however large the raster."""
+        g = self.grid
+        cols, rows = -(-g.width // block), -(-g.height // block)
+        out = np.zeros((rows, cols), bool)
+        band = self.ds.GetRasterBand(self.bands[0])
+        step = max(1, strip_pixels // (g.width * block)) * block
+        for r0 in range(0, g.height, step):
+            n = min(step, g.height - r0)
+            array = band.ReadAsArray(0, r0, g.width, n)
+            padded = np.zeros((-(-n // block) * block, cols * block), bool)
+            padded[:n, :g.width] = self.valid(array) & (array > 0)
+            out[r0 // block:r0 // block + len(padded) // block] = padded.reshape(
+                -1, block, cols, block).any(axis=(1, 3))
+        return out, Grid(g.x0, g.y0, g.dx * block, g.dy * block, cols, rows, g.crs_wkt)
+
     def valid(self, array):
         """Mask of the cells that hold data."""
         first = array if array.ndim == 2 else array[0]

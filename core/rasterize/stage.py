@@ -17,11 +17,11 @@ import os
 import tempfile
 import threading
 import time
-from concurrent.futures import ThreadPoolExecutor
 from dataclasses import dataclass
 
 import numpy as np
 
+from .. import threads
 from ..atomic import check_not_input
 from ..errors import InputError
 from ..progress import NO_PROGRESS
@@ -36,7 +36,6 @@ from .reproject import Reprojection
 from .tiles import TileLayout, TileStore
 
 TILE_CELLS = 2048      # core tile edge: ~40 m at 2 cm, ~400 m at 20 cm
-THREADS = min(2, os.cpu_count() or 1)   # tiles in flight: more costs memory, gains little
 BAND_NAMES = ["intensity", "point_count"]
 EDGE = 1e-3            # cells: above float32 rounding over a tile
 
@@ -213,12 +212,10 @@ class _TileJob:
         """Pass 2: every tile's core raster, kept on disk (and observed, for a stretch)."""
         progress.step(0.0)
         shared = _Binned(progress, sum(self.store.counts.values()))
-        pool = ThreadPoolExecutor(THREADS, thread_name_prefix="semreg-tile")
-        try:
-            for result in pool.map(lambda t: self._tile(t, shared), self.tiles):
-                self._count(result)
-        finally:    # an error or a cancel: the tiles not started are not started
-            pool.shutdown(cancel_futures=True)
+        # more threads cost memory (a tile each) and gain little on two cores
+        for result in threads.in_order(lambda t: self._tile(t, shared), self.tiles,
+                                       threads.THREADS, "semreg-tile"):
+            self._count(result)
 
     def _tile(self, tile, progress):
         """A tile's core raster saved to disk; its counts and timings."""

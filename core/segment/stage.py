@@ -11,6 +11,7 @@ from collections import Counter
 import numpy as np
 from osgeo import gdal
 
+from .. import threads
 from ..atomic import check_not_input
 from ..classes import BY_ID, CLASSES
 from ..errors import InputError
@@ -58,12 +59,16 @@ def segment_markings(raster_path, semantic_out, polygons_out=None, *, method="cl
     windows = list(core_windows(grid, core, halo))
     collector = PolygonCollector(grid)
     pixels = np.zeros(256, np.int64)
+    # the classical rules on two windows at once (OpenCV and numpy release the GIL); a
+    # model runs on onnxruntime's own threads
+    sources = threads.PerThread(lambda: open_source(raster_path, sensor))
+    labelled = threads.in_order(lambda w: segmenter(*sources.get().read(*w.read)), windows,
+                                threads.THREADS if method == "classical" else 1,
+                                "semreg-segment")
     with RasterWriter(semantic_out, grid, color_table=color_table()) as out:
         out.ds.GetRasterBand(1).SetCategoryNames(["background"] + [c.label for c in CLASSES])
-        for i, window in enumerate(windows):
-            progress.step(0.95 * i / len(windows))
-            planes, valid = source.read(*window.read)
-            classes, instances, table = segmenter(planes, valid)
+        for i, (window, (classes, instances, table)) in enumerate(zip(windows, labelled)):
+            progress.step(0.95 * (i + 1) / len(windows))
             rows, cols = window.core_in_read
             out.write(classes[rows, cols], window.core[0], window.core[1])
             pixels += np.bincount(classes[rows, cols].ravel(), minlength=256)

@@ -7,6 +7,7 @@ from semantic_registration.core.errors import RefusedError
 from semantic_registration.core.estimate import fit_transform
 from semantic_registration.core.match.overlap import align_overlap
 from semantic_registration.core.match.refine import MIN_WINDOWS, refine_fit, window_pairs
+from semantic_registration.core.match.sources import RasterSource
 from semantic_registration.core.matches import Matches
 from semantic_registration.core.raster_io import raster_grid
 from semantic_registration.core.synthetic.scene import SceneParams
@@ -37,6 +38,27 @@ def _matches_of(t, p, n=50, seed=0):
     dst = np.column_stack(t.apply(src[:, 0], src[:, 1]))
     ones = np.ones(n, int)
     return Matches(src, dst, np.ones(n), ones, ones, ["test"] * n)
+
+
+def test_windows_without_paint_are_passed_over_and_nothing_else(pair):
+    args = (pair["ortho_semantic"], pair["intensity_semantic"], pair["truth_affine"])
+    looked = window_pairs(*args)
+    every = window_pairs(*args, visit=range(looked.summary["windows"]))
+    assert 0 < looked.summary["with_markings"] < looked.summary["windows"]
+    assert looked.marked == every.marked and looked.summary == every.summary
+    assert np.array_equal(looked.src, every.src) and np.array_equal(looked.dst, every.dst)
+
+
+def test_marked_blocks_read_in_strips_are_those_of_the_whole_raster(pair):
+    source = RasterSource(pair["ortho_semantic"], "reference semantic", "classes")
+    whole, grid = source.marked_blocks(block=8)
+    strips, _ = source.marked_blocks(block=8, strip_pixels=8 * source.grid.width * 3)
+    classes = source.ds.GetRasterBand(1).ReadAsArray() > 0
+    rows, cols = np.nonzero(classes)
+    expected = np.zeros_like(whole)
+    expected[rows // 8, cols // 8] = True
+    assert whole.any() and np.array_equal(whole, expected) and np.array_equal(strips, whole)
+    assert (grid.width, grid.dx) == (-(-source.grid.width // 8), source.grid.dx * 8)
 
 
 def test_a_slightly_wrong_fit_is_pulled_onto_the_truth(pair):
