@@ -76,8 +76,14 @@ NO_CLASSES = ClassBox(None, None)
 class Side:
     """One sensor's raster and (optional) semantic raster, rendered into views."""
 
-    def __init__(self, image, semantic, match_on, cell):
+    def __init__(self, image, semantic, match_on, cell, crisp=False):
+        """crisp: semantic images are taken nearest-neighbour (match_features sets it when
+        both semantic rasters are at the common cell). The reference's windows lie on its
+        own pixels and the target's are seen through the alignment: bilinear resampling
+        would soften the target's edges only (bench_match seed 1: 482 matches, 670 with
+        nearest). Where one side is resampled to a coarser cell, both stay bilinear."""
         self.image, self.semantic, self.match_on, self.cell = image, semantic, match_on, cell
+        self.crisp = crisp and match_on == "semantic"
         self.stretch = None
         if match_on == "original" and not (image.is_byte and len(image.bands) == 3):
             self.stretch = image.stretch_limits()
@@ -91,7 +97,8 @@ class Side:
                 grey = np.zeros((view.grid.height, view.grid.width), np.float32)
             else:
                 levels = CLASS_GREY if self.match_on == "semantic" else PAINT_GREY
-                grey = self._resample(levels[classes.classes], classes.grid, view)
+                grey = self._resample(levels[classes.classes], classes.grid, view,
+                                      cv2.INTER_NEAREST if self.crisp else cv2.INTER_LINEAR)
                 grey = cv2.GaussianBlur(grey, (0, 0), SEMANTIC_BLUR)
         else:
             grey = self._original(bounds, view)
@@ -138,10 +145,10 @@ class Side:
         grey[~valid] = 0.0
         return self._resample(grey, box, view)
 
-    def _resample(self, grey, box, view):
+    def _resample(self, grey, box, view, interpolation=cv2.INTER_LINEAR):
         """Warp a float image on `box` into the view, low-pass filtered first when the box is
         finer than the common cell (no aliasing)."""
         ratio = self.cell / min(box.dx, box.dy)
         if ratio > 1.05:
             grey = cv2.GaussianBlur(grey, (0, 0), 0.5 * np.sqrt(ratio * ratio - 1.0))
-        return view.warp(np.ascontiguousarray(grey, np.float32), box)
+        return view.warp(np.ascontiguousarray(grey, np.float32), box, interpolation)

@@ -80,7 +80,9 @@ def match_features(reference, target, *, reference_semantic=None, target_semanti
     cell = cell_size or max(ref.grid.dx, ref.grid.dy, tgt.grid.dx, tgt.grid.dy)
     grid = common_grid(ref.grid, tgt.grid, cell, names=(reference, target))
     windows = plan_windows(grid, window, overlap)
-    sides = (Side(ref, ref_sem, match_on, cell), Side(tgt, tgt_sem, match_on, cell))
+    crisp = all(s and abs(max(s.grid.dx, s.grid.dy) - cell) <= 0.05 * cell
+                for s in (ref_sem, tgt_sem))
+    sides = (Side(ref, ref_sem, match_on, cell, crisp), Side(tgt, tgt_sem, match_on, cell, crisp))
     active = [w for w in windows if _has_content(sides, w, min_marking_share)]
     engine = make_method(method, detector_model, matcher_model, threads, max_keypoints)
     alignment, note = _alignment(alignment, reference_semantic, target_semantic, target,
