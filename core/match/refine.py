@@ -29,6 +29,8 @@ the whole-overlap search is at hand, the fit is polished by ECC on all the paint
 overlap at the search's fine level (overlap.OverlapSearch.polish) and the windows are tried
 again, with a longer reach.
 """
+import functools
+import os
 from dataclasses import dataclass, replace
 
 import cv2
@@ -36,8 +38,8 @@ import numpy as np
 
 from ..errors import EstimationError, OverlapError
 from ..estimate import AUTO, fit_transform, fit_weighted
-from ..matches import Matches
 from .. import threads
+from ..matches import Matches
 from ..progress import NO_PROGRESS
 from .render import Side
 from .sources import RasterSource, check_same_crs
@@ -306,8 +308,7 @@ def _with_paint(reference, windows, margin):
     of the reference semantic raster. The others would render black and be skipped anyway;
     most windows over a drive hold no paint, and rendering them cost half of a pass (9.8 of
     a 5 904-window pass's seconds at 2 cm, 10 M points, 160 m)."""
-    blocks, grid = reference.marked_blocks()
-    total = cv2.integral(blocks.astype(np.uint8))
+    total, grid = _paint_blocks(reference)
     keep = []
     for w in windows:
         x0, y0, x1, y1 = w.grid.bounds
@@ -319,6 +320,28 @@ def _with_paint(reference, windows, margin):
         if total[r1, c1] - total[r0, c1] - total[r1, c0] + total[r0, c0] > 0:
             keep.append(w.index)
     return keep
+
+
+def _paint_blocks(reference):
+    """(summed-area table of the reference's marked_blocks, their Grid), made once per
+    raster file: each refinement, each hypothesis the verification refines, plans a full
+    pass over the same reference, which on a raster tens of thousands of pixels a side takes
+    seconds to read."""
+    try:
+        stat = os.stat(reference.path)
+    except OSError:         # not a plain file (a GDAL virtual path): read it again
+        return _summed(reference)
+    return _paint_blocks_of(reference.path, stat.st_mtime_ns, stat.st_size)
+
+
+@functools.lru_cache(maxsize=2)
+def _paint_blocks_of(path, mtime_ns, size):
+    return _summed(RasterSource(path, "reference semantic", "classes"))
+
+
+def _summed(reference):
+    blocks, grid = reference.marked_blocks()
+    return cv2.integral(blocks.astype(np.uint8)), grid
 
 
 def _align_window(sides, data, grid, to_target, cell, max_shift):
