@@ -18,6 +18,9 @@ from ..progress import NO_PROGRESS
 
 TIME_BIN = 0.5          # seconds of drive per bin of the path
 CHUNK = 1_000_000
+# the plan's pass needs x, y and GPS time: a LAS 1.4 LAZ's other layers are not decoded
+PLAN_LAYERS = (laspy.DecompressionSelection.XY_RETURNS_CHANNEL
+               | laspy.DecompressionSelection.GPS_TIME)
 
 
 @dataclass
@@ -82,7 +85,7 @@ def _chunks(pointclouds, reprojection, progress):
             counts.append(reader.header.point_count)
     total, done = max(sum(counts), 1), 0
     for p in pointclouds:
-        with laspy.open(os.fspath(p)) as reader:
+        with laspy.open(os.fspath(p), decompression_selection=PLAN_LAYERS) as reader:
             for pts in reader.chunk_iterator(CHUNK):
                 x, y = (reprojection.xy(pts.x, pts.y) if reprojection else
                         (np.asarray(pts.x), np.asarray(pts.y)))

@@ -18,6 +18,12 @@ from .crs import equivalent, horizontal_wkt
 # data; truncated plain LAS ends in numpy's ValueError.
 READ_ERRORS = (laspy.errors.LaspyException, RuntimeError, OSError, ValueError, EOFError)
 GROUND_CLASS = 2
+_LAYERS = laspy.DecompressionSelection
+# what rasterizing decodes of a LAS 1.4 LAZ (point formats 6-10 store fields in layers): the
+# rest (GPS time, scan angle, user data, point source, colours, extra bytes) is skipped, so
+# decoding takes about 0.75 of the time; other files are read whole as ever
+RASTER_LAYERS = (_LAYERS.XY_RETURNS_CHANNEL | _LAYERS.Z | _LAYERS.INTENSITY
+                 | _LAYERS.CLASSIFICATION | _LAYERS.FLAGS)
 
 
 @dataclass(frozen=True)
@@ -99,7 +105,7 @@ def read_points(path, chunk_size, need_ground_class=False):
     """Yield the points of one file in chunks; validate the file as it streams."""
     max_intensity, min_intensity, ground = 0, None, 0
     try:
-        with laspy.open(path) as reader:
+        with laspy.open(path, decompression_selection=RASTER_LAYERS) as reader:
             for chunk in reader.chunk_iterator(chunk_size):
                 points = Points(np.asarray(chunk.x), np.asarray(chunk.y), np.asarray(chunk.z),
                                 np.asarray(chunk.intensity), np.asarray(chunk.classification),

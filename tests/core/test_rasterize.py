@@ -15,6 +15,7 @@ from semantic_registration.core.raster_io import crs_wkt, raster_grid, same_crs
 from semantic_registration.core.rasterize import rasterize_pointcloud
 from semantic_registration.core.rasterize.fill import gap_cells
 from semantic_registration.core.rasterize.ground import CsfParams, CsfTile
+from semantic_registration.core.rasterize.lasio import read_points
 
 gdal.UseExceptions()
 X0, Y0 = 500000.0, 4000000.0        # EPSG:32631 coordinates of the synthetic block
@@ -356,6 +357,28 @@ def test_any_las_version_and_point_format(tmp_path, version, point_format, suffi
     rasterize_pointcloud([reference], a, cell_size=0.2, ground="none")
     rasterize_pointcloud([other], b, cell_size=0.2, ground="none")
     assert np.array_equal(_read(a)[0], _read(b)[0])
+
+
+def test_a_layered_laz_decodes_what_rasterizing_needs_as_a_full_read_does(tmp_path):
+    """LAS 1.4 LAZ: the layers read_points skips (GPS time, user data, scan angle, ...) leave
+    every field it yields as a full decode gives it, withheld flags and classes included."""
+    rng = np.random.default_rng(3)
+    x, y, z, inten, truth = _road_block()
+    header = laspy.LasHeader(point_format=6, version="1.4")
+    header.scales, header.offsets = [0.001] * 3, [np.floor(x.min()), np.floor(y.min()), 0.0]
+    las = laspy.LasData(header)
+    las.x, las.y, las.z, las.intensity, las.classification = x, y, z, inten, truth
+    las.withheld = rng.random(len(x)) < 0.1
+    las.gps_time = rng.random(len(x)) * 100
+    las.user_data = rng.integers(0, 255, len(x))
+    path = str(tmp_path / "layered.laz")
+    las.write(path)
+    full = laspy.read(path)
+    got = list(read_points(path, 10_000))
+    assert len(got) > 1
+    for name in ("x", "y", "z", "intensity", "classification", "withheld"):
+        assert np.array_equal(np.concatenate([getattr(p, name) for p in got]),
+                              np.asarray(full[name], dtype=getattr(got[0], name).dtype)), name
 
 
 def test_classification_ground_uses_class_two(tmp_path):
