@@ -14,7 +14,8 @@ Graphs follow the contracts ``kp-detector/1`` and ``kp-matcher/1``
             k' = (k - [w,h]/2) / (max(w,h)/2), desc0 [1,M,D], desc1 [1,N,D]
             -> matches0 [K,2] int64 (mutual, mscore > filter_threshold), mscores0 [K] float32.
 Weights are stored as fp16 initializers followed by a Cast to float32, so the file is half the
-size while the arithmetic (and all inputs/outputs) stay float32.
+size while the arithmetic (and all inputs/outputs) stay float32. The XFeat detector then gets
+the exact rewrites of tools/optimize_models.py (same outputs, a third less time at 1024²).
 
 Run it in a throwaway build venv outside the repository (bash):
   python3.11 -m venv /tmp/exportvenv
@@ -51,6 +52,9 @@ import torch.nn.functional as F
 from kornia.feature.lightglue import CrossBlock as KorniaCrossBlock
 from onnx import numpy_helper
 from torch import nn
+
+from optimize_models import REWRITES as XFEAT_REWRITES  # tools/, next to this script
+from optimize_models import rewrite as rewrite_xfeat_detector
 
 
 
@@ -128,7 +132,11 @@ STRIDE = 32
 MATCH_THRESHOLD = 0.0  # baked into the matchers; the plugin thresholds mscores0 itself
 VERIFY_THRESHOLD = 0.1  # LightGlue's default match threshold, applied when comparing matches
 # Attention probabilities underflow to denormals, which make x86 MatMul several times slower.
-SESSION_CONFIG = {"session.set_denormal_as_zero": "1"}
+# Idle intra-op threads sleep instead of spinning: the plugin keeps a detector and a matcher
+# session, and on two cores the spinning thread of one takes the other's time (and the rest of
+# the machine's). One 1024² XFeat window pair, detections one after the other: 0.50 -> 0.43 s
+# on the quiet machine, 1.26 -> 0.91 s beside another busy process.
+SESSION_CONFIG = {"session.set_denormal_as_zero": "1", "session.intra_op.allow_spinning": "0"}
 FP16_MIN_ELEMENTS = 1024  # smaller tensors (biases, norm statistics) stay float32
 XFEAT_THRESHOLD = 0.05  # XFeat's own detection threshold on its keypoint heatmap
 ALIKED_THRESHOLD = 0.2  # ALIKED's own detection threshold on its score map
@@ -411,6 +419,9 @@ SPECS = [
         "build": lambda: XFeatDetector(load_xfeat(), MAX_KEYPOINTS),
         "reference": load_xfeat,
         "meta": detector_meta("xfeat", 64, "Apache-2.0", XFEAT_SOURCE, XFEAT_THRESHOLD),
+        # exact run-time rewrites of two data-movement patterns (tools/optimize_models.py)
+        "rewrite": rewrite_xfeat_detector,
+        "rewrites": XFEAT_REWRITES,
     },
     {
         "name": "xfeat-lighterglue",
@@ -567,6 +578,8 @@ def finish_model(path, spec, fp16):
     model.producer_name = "semreg tools/export_models.py"
     model.ir_version = IR_VERSION
     onnx.checker.check_model(model, full_check=True)
+    if "rewrite" in spec:  # last, so the bytes equal optimize_models.py run on the file
+        spec["rewrite"](model)
     onnx.save(model, str(path))
 
 
@@ -644,6 +657,7 @@ def manifest_entry(spec, path):
         "weights_storage": "float16 initializers cast to float32"
         if any(i.data_type == onnx.TensorProto.FLOAT16 for i in model.graph.initializer)
         else "float32",
+        **({"graph_rewrites": spec["rewrites"]} if "rewrites" in spec else {}),
         "inputs": value_info_spec(model.graph.input),
         "outputs": value_info_spec(model.graph.output),
         "normalisation": NORMALISATION[spec["role"]],

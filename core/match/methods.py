@@ -9,6 +9,8 @@ PRESETS = {"xfeat_lighterglue": "fast", "aliked_lightglue": "accurate"}
 LEARNED_KEYPOINTS = 1536   # of the 2048 the shipped detectors give: the matcher then takes
                            # ~40 % less time, for ~15 % fewer matches
 SIFT_KEYPOINTS = 4096
+CONCURRENT_DETECTIONS = {"xfeat_lighterglue": 2}   # a window pair's two images at once (an
+                           # XFeat detection at 1024² needs 0.3 GB; ALIKED's 1.8-4 GB: one)
 
 
 def make_method(name, detector_model=None, matcher_model=None, threads=2, max_keypoints=None):
@@ -22,7 +24,8 @@ def make_method(name, detector_model=None, matcher_model=None, threads=2, max_ke
     max_keypoints = max_keypoints or LEARNED_KEYPOINTS
     if name in PRESETS:
         return OnnxMethod(name, *shipped_pair(PRESETS[name]), threads=threads,
-                          max_keypoints=max_keypoints)
+                          max_keypoints=max_keypoints,
+                          concurrent=CONCURRENT_DETECTIONS.get(name, 1))
     if name == "custom_onnx":
         if not detector_model or not matcher_model:
             raise InputError("method custom_onnx needs a detector and a matcher ONNX file; "

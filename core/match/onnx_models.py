@@ -37,11 +37,14 @@ Metadata (optional, `metadata_props`, values JSON): kp_interface, feature_type (
 matcher must agree when both give it), input_channels, input_stride (default 32),
 descriptor_dim, kpts_normalization ("lightglue" default | "in_model"), license, source.
 A file that breaks the contract raises ModelError naming the file, what it has and what is
-expected. One session per file is kept and reused across windows and runs.
+expected. One session per file (and thread count) is kept and reused across windows and runs;
+the options come from `session_config` in models/manifest.json (denormals as zero, idle
+threads sleep rather than spin).
 """
 import hashlib
 import json
 import os
+from concurrent.futures import ThreadPoolExecutor
 from pathlib import Path
 
 import numpy as np
@@ -250,17 +253,35 @@ def _normalise(xy, size):
 
 
 class OnnxMethod:
-    """A detector + matcher pair of ONNX files."""
+    """A detector + matcher pair of ONNX files.
+
+    concurrent: images detect_many runs at once, each on threads // concurrent onnxruntime
+    threads (a second, cached session of the detector file). An XFeat detection spreads badly
+    over two threads (about 0.10 s on two, 0.14 s on one at 1024²), so a window pair's two
+    detections on one thread each take 0.14 s instead of 0.20 s; each run holds its own
+    buffers, so this is for light detectors only.
+    """
     rotation_invariant = False
 
-    def __init__(self, name, detector_path, matcher_path, threads=2, max_keypoints=None):
+    def __init__(self, name, detector_path, matcher_path, threads=2, max_keypoints=None,
+                 concurrent=1):
         self.name = name
         self.detector = OnnxDetector(detector_path, threads, max_keypoints)
         self.matcher = OnnxMatcher(matcher_path, threads)
         _check_pair(self.detector, self.matcher)
+        self.concurrent = max(1, min(int(concurrent), threads))
+        self._each = OnnxDetector(detector_path, threads // self.concurrent, max_keypoints) \
+            if self.concurrent > 1 else None
 
     def detect(self, image):
         return self.detector.detect(image)
+
+    def detect_many(self, images):
+        """Features of each image, in order; `concurrent` detections at a time."""
+        if self._each is None or len(images) < 2:
+            return [self.detector.detect(image) for image in images]
+        with ThreadPoolExecutor(self.concurrent, thread_name_prefix="semreg-detect") as pool:
+            return list(pool.map(self._each.detect, images))
 
     def pair(self, f0, f1):
         return self.matcher.pair(f0, f1)

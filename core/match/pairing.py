@@ -49,10 +49,21 @@ class WindowMatcher:
     def match(self, window, to_target, keep_reference=False):
         """Pairs of one window; the target is seen through `to_target` (window map → target
         map). keep_reference: remember the reference features for another call."""
-        ref_features, ref_view, ref_classes = self._reference(window, keep_reference)
         tgt_view = View(window.grid, to_target)
-        tgt_image, tgt_classes = self._timed("render", self.target.render, tgt_view)
-        tgt_features = self._timed("detect", self.method.detect, tgt_image)
+        reference = self._cache.pop(window.index, None)
+        if reference is None:
+            ref_view = View(window.grid)
+            ref_image, ref_classes = self._timed("render", self.reference.render, ref_view)
+            tgt_image, tgt_classes = self._timed("render", self.target.render, tgt_view)
+            ref_features, tgt_features = self._timed("detect", self._detect_both, ref_image,
+                                                     tgt_image)
+            reference = (ref_features, ref_view, ref_classes)
+        else:
+            tgt_image, tgt_classes = self._timed("render", self.target.render, tgt_view)
+            tgt_features = self._timed("detect", self.method.detect, tgt_image)
+        if keep_reference:
+            self._cache[window.index] = reference
+        ref_features, ref_view, ref_classes = reference
         self.keypoints.append((len(ref_features), len(tgt_features)))
         i_tgt, i_ref, score = self._timed("match", self.method.pair, tgt_features, ref_features)
         good = score >= self.min_score
@@ -69,15 +80,12 @@ class WindowMatcher:
             pairs = pairs.subset(near)
         return pairs
 
-    def _reference(self, window, keep):
-        got = self._cache.pop(window.index, None)
-        if got is None:
-            view = View(window.grid)
-            image, classes = self._timed("render", self.reference.render, view)
-            got = (self._timed("detect", self.method.detect, image), view, classes)
-        if keep:
-            self._cache[window.index] = got
-        return got
+    def _detect_both(self, ref_image, tgt_image):
+        """Features of both images: at once when the method can (detect_many)."""
+        many = getattr(self.method, "detect_many", None)
+        if many is not None:
+            return tuple(many([ref_image, tgt_image]))
+        return self.method.detect(ref_image), self.method.detect(tgt_image)
 
     def _timed(self, what, fn, *args):
         t = time.perf_counter()

@@ -51,6 +51,28 @@ def test_shipped_models_run_without_torch():
     assert out.stdout.split() == ["False", "(96,", "64)"]
 
 
+def test_the_fast_preset_detects_a_window_pair_at_once_with_the_same_features():
+    import numpy as np
+
+    from semantic_registration.core.match.methods import make_method
+
+    rng = np.random.default_rng(3)
+    images = []
+    for _ in range(2):
+        image = np.zeros((320, 384), np.uint8)
+        for y, x in rng.integers(0, 300, (25, 2)):
+            image[y:y + 18, x:x + 40] = rng.choice([150, 200, 255])
+        images.append(image)
+    method = make_method("xfeat_lighterglue")
+    assert method.concurrent == 2
+    both = method.detect_many(images)       # two detections at once, one thread each
+    for f, image in zip(both, images):
+        one = method.detect(image)          # alone, on two threads
+        assert len(f) > 50 and f.size == one.size
+        for a, b in ((f.xy, one.xy), (f.desc, one.desc), (f.score, one.score)):
+            assert np.array_equal(a, b)
+
+
 def test_custom_onnx_in_compact_and_dense_forms(pair):
     shipped = _match(pair, method="custom_onnx", detector_model=str(MODELS / "xfeat_detector.onnx"),
                      matcher_model=str(MODELS / "xfeat_lighterglue.onnx"), **FAST)[0]
