@@ -44,12 +44,12 @@ threads sleep rather than spin).
 import hashlib
 import json
 import os
-from concurrent.futures import ThreadPoolExecutor
 from pathlib import Path
 
 import numpy as np
 
 from ..errors import ModelError
+from ..threads import in_order
 from .features import NO_PAIRS, Features
 
 MODELS_DIR = Path(__file__).resolve().parents[2] / "models"
@@ -280,8 +280,7 @@ class OnnxMethod:
         """Features of each image, in order; `concurrent` detections at a time."""
         if self._each is None or len(images) < 2:
             return [self.detector.detect(image) for image in images]
-        with ThreadPoolExecutor(self.concurrent, thread_name_prefix="semreg-detect") as pool:
-            return list(pool.map(self._each.detect, images))
+        return list(in_order(self._each.detect, images, self.concurrent, "semreg-detect"))
 
     def pair(self, f0, f1):
         return self.matcher.pair(f0, f1)

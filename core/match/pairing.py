@@ -50,16 +50,15 @@ class WindowMatcher:
         """Pairs of one window; the target is seen through `to_target` (window map → target
         map). keep_reference: remember the reference features for another call."""
         tgt_view = View(window.grid, to_target)
+        tgt_image, tgt_classes = self._timed("render", self.target.render, tgt_view)
         reference = self._cache.pop(window.index, None)
         if reference is None:
             ref_view = View(window.grid)
             ref_image, ref_classes = self._timed("render", self.reference.render, ref_view)
-            tgt_image, tgt_classes = self._timed("render", self.target.render, tgt_view)
             ref_features, tgt_features = self._timed("detect", self._detect_both, ref_image,
                                                      tgt_image)
             reference = (ref_features, ref_view, ref_classes)
         else:
-            tgt_image, tgt_classes = self._timed("render", self.target.render, tgt_view)
             tgt_features = self._timed("detect", self.method.detect, tgt_image)
         if keep_reference:
             self._cache[window.index] = reference
