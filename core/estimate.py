@@ -26,6 +26,10 @@ AUTO_MARGIN = 0.05           # the affine must predict held-out halves this much
 # side moves every window on it): on randomized scenes the affine's shear and second scale came
 # out off by about four times their formal standard errors
 SYSTEMATIC = 4.0
+# window pairs whose two segmentations differ (a worn marking found on one side only, the
+# sparse far edge of a scan) sit centimetres off where the rest agree within millimetres
+ROBUST_K = 1.5       # Huber's corner, in robust standard deviations of the pairs' misfit
+ROBUST_ROUNDS = 6
 PARAM_NAMES = {"affine": ["a", "b", "c", "d", "e", "f"],
                "similarity": ["s_cos", "s_sin", "e", "f"],
                "translation": ["e", "f"]}
@@ -129,6 +133,29 @@ def fit_weighted(src, dst, information, model="affine", distortion=None):
         raise EstimationError(f"{len(src)} point pairs cannot determine a {model} transform")
     return _solve(src, dst, model, np.asarray(information, float), distortion,
                   _spread_ratio(src - src.mean(axis=0)))
+
+
+def fit_robust(src, dst, information, model="affine", distortion=None):
+    """fit_weighted, each pair's weight cut by Huber's function of its misfit (iteratively
+    reweighted): a pair off by several times the others' scatter, measured in its own
+    information metric, counts as if it were off by ROBUST_K of it. Huber's, not a
+    redescending one (Cauchy's, Tukey's): its solution does not depend on where the
+    reweighting starts, and a redescending weight let a highway's few dash ends be voted
+    down, locking a scale 0.6 % off (bench_robustness seed 1021: 15 cm, verdict ok)."""
+    information = np.asarray(information, float)
+    weight = np.ones(len(information))
+    for _ in range(ROBUST_ROUNDS):
+        fit = fit_weighted(src, dst, information * weight[:, None, None], model, distortion)
+        r = fit.residuals
+        weight, _ = huber_weights(np.sqrt(np.einsum("ni,nij,nj->n", r, information, r)))
+    return fit
+
+
+def huber_weights(misfit, floor=1e-12):
+    """(weights, robust scale) of misfits: 1 within ROBUST_K robust standard deviations
+    (from the median, at least `floor`), falling as 1/misfit beyond."""
+    scale = max(1.4826 * float(np.median(misfit)), floor)
+    return np.minimum(1.0, ROBUST_K * scale / np.maximum(misfit, 1e-300)), scale
 
 
 def _solve(src, dst, model, information, distortion, spread):

@@ -82,7 +82,8 @@ def folder_summary(folder, skip=()):
 
 def _corridor(path):
     corridor = read_corridor_json(path)
-    return {"segments": len(corridor.knots), "trusted": corridor.extra["trusted_segments"],
+    return {"segments": sum(1 for k in corridor.knots if "edge" not in k),
+            "trusted": corridor.extra["trusted_segments"],
             "flagged": corridor.extra["flagged_segments"]}
 
 

@@ -1,22 +1,24 @@
-"""From the segments' own transforms to one smooth correction along the drive.
+"""From the segments' results to one smooth correction along the drive.
 
 A knot per segment, at the mean GPS time (or distance) of its points. A segment is trusted when
 the chain registered it and its verification said ok (or doubtful, when the user accepts that),
 and when it agrees with its trusted neighbours: a transform that moves the segment's centre
-more than `max_jump` away from what its neighbours say there is an outlier. Every other knot
-is bridged: its a–f are interpolated from the nearest trusted knots on either side, and it is
-flagged with the reason, so no segment's own estimate is ever used without its verdict.
+more than `max_jump` away from what its neighbours say there is an outlier. The knots are then
+fitted together to the paint windows of the trusted segments (core/corridor/joint.py). Every
+other knot is bridged: it has no windows of its own in the fit and follows its trusted
+neighbours, and it is flagged with the reason, so no segment counts without its verdict.
 """
 import numpy as np
 
 from ..errors import RefusedError
-from .correction import KEYS, Corridor
+from .correction import KEYS, Corridor, track_parameter
+from .joint import adjust
 
 MAX_JUMP = 0.25     # metres
 
 
-def build_corridor(results, crs, parameter, path, accept_doubtful=False, max_jump=MAX_JUMP,
-                   track=None):
+def build_corridor(results, crs, parameter, path, track, accept_doubtful=False,
+                   max_jump=MAX_JUMP):
     """The Corridor of a run's segment results (those with points); `track` is the plan's."""
     rows = sorted((r for r in results if r.get("points")), key=lambda r: r["centre"])
     accepted = ("ok", "doubtful") if accept_doubtful else ("ok",)
@@ -27,16 +29,56 @@ def build_corridor(results, crs, parameter, path, accept_doubtful=False, max_jum
     for i in _outliers(rows, trust, max_jump):
         trust[i], reasons[i] = False, f"disagrees with its neighbours by more than {max_jump} m"
     good = [i for i, t in enumerate(trust) if t]
-    trusted = Corridor([rows[i]["centre"] for i in good], [_coefs(rows[i]) for i in good], crs)
-    at = np.array([r["centre"] for r in rows])
-    coefs = np.array([_coefs(r) if t else trusted.coefficients([r["centre"]])[0]
-                      for r, t in zip(rows, trust)])
-    knots = [_meta(r, t, why, _gap(r["centre"], trusted.at))
-             for r, t, why in zip(rows, trust, reasons)]
-    flagged = [k["segment"] for k in knots if k["bridged"]]
+    track = np.asarray(track, float)
+    at, coefs, knots = _knots(rows, trust, reasons, good, track)
+    flagged = sorted({k["segment"] for k in knots if k["bridged"]})
     return Corridor(at, coefs, crs, parameter, path, knots,
                     extra={"flagged_segments": flagged, "trusted_segments": len(good),
-                           "max_jump_m": max_jump}, track=track)
+                           "max_jump_m": max_jump, "adjustment": "joint, rigid knots"},
+                    track=track)
+
+
+def _knots(rows, trust, reasons, good, track):
+    """(at, a–f, meta) of the knots: one per segment at its centre, plus one where the first
+    trusted segment begins and one where the last ends, so that every trusted window lies
+    between knots (a window past the end knot would be fitted by a correction that holds,
+    and a drift along the drive would pass for a turn). Knots before and after those hold
+    the end knots' a–f."""
+    first, last = rows[good[0]], rows[good[-1]]
+    span = [first["lo"], *(rows[i]["centre"] for i in range(good[0], good[-1] + 1)),
+            last["hi"]]
+    solved = adjust(span, _windows([rows[i] for i in good], track), track)
+    centres = np.array([r["centre"] for r in rows])
+    at = np.concatenate([centres, [first["lo"], last["hi"]]])
+    coefs = np.vstack([np.repeat(solved[:1], good[0], axis=0), solved[1:-1],
+                       np.repeat(solved[-1:], len(rows) - 1 - good[-1], axis=0),
+                       solved[:1], solved[-1:]])
+    meta = [_meta(r, t, why, _gap(r["centre"], centres[good]))
+            for r, t, why in zip(rows, trust, reasons)]
+    meta += [{**meta[good[0]], "edge": "start"}, {**meta[good[-1]], "edge": "end"}]
+    return at, coefs, meta
+
+
+def _windows(rows, track):
+    """(src, dst, information, parameter) of the rows' paint windows, stacked; each window's
+    parameter from the stretch of the track near its segment's (so a long drive's track is
+    not searched whole for every window, and a place the drive passes twice is placed by
+    the pass that saw it)."""
+    parts = []
+    for r in rows:
+        w = r.get("windows") or {}
+        src = np.reshape(w.get("src", []), (-1, 2))
+        if not len(src):
+            continue
+        pad = (r["hi"] - r["lo"]) / 2
+        near = (track[:, 0] >= r["lo"] - pad) & (track[:, 0] <= r["hi"] + pad)
+        t, _ = track_parameter(track[near] if near.sum() >= 2 else track, src[:, 0], src[:, 1])
+        t = np.clip(t, r["lo"], r["hi"])
+        parts.append((src, np.reshape(w["dst"], (-1, 2)),
+                      np.reshape(w["information"], (-1, 2, 2)), t))
+    if not parts:
+        return np.zeros((0, 2)), np.zeros((0, 2)), np.zeros((0, 2, 2)), np.zeros(0)
+    return tuple(np.concatenate([p[k] for p in parts]) for k in range(4))
 
 
 def _coefs(result):
@@ -91,6 +133,7 @@ def _meta(result, trusted, why, gap):
     meta = {"segment": result["index"], "verdict": result.get("verdict"),
             "status": result.get("status"), "bridged": not trusted,
             "gap_to_trusted": gap, "kept_matches": result.get("kept"),
+            "windows": len((result.get("windows") or {}).get("src", [])) if trusted else 0,
             "rmse_2d": result.get("rmse_2d")}
     if not trusted:
         meta["reason"] = why

@@ -63,17 +63,7 @@ class Corridor:
             raise InputError("this corridor correction has no track (the drive's path), so it "
                              "cannot say which part of the drive a place belongs to; run "
                              "semreg:registercorridor again to write one")
-        x, y = np.asarray(x, float), np.asarray(y, float)
-        best_d2, best_t = np.full(x.shape, np.inf), np.zeros(x.shape)
-        for (t0, x0, y0), (t1, x1, y1) in zip(self.track[:-1], self.track[1:]):
-            ux, uy = x1 - x0, y1 - y0
-            length2 = ux * ux + uy * uy
-            u = np.zeros(x.shape) if length2 == 0 else \
-                np.clip(((x - x0) * ux + (y - y0) * uy) / length2, 0.0, 1.0)
-            d2 = (x - x0 - u * ux) ** 2 + (y - y0 - u * uy) ** 2
-            nearer = d2 < best_d2
-            best_d2[nearer], best_t[nearer] = d2[nearer], (t0 + u * (t1 - t0))[nearer]
-        return best_t, np.sqrt(best_d2)
+        return track_parameter(self.track, x, y)
 
     def to_dict(self):
         knots = [{"at": float(t), **dict(zip(KEYS, map(float, c))), **meta}
@@ -86,6 +76,22 @@ class Corridor:
         if self.track is not None:
             doc["track"] = self.track.tolist()
         return {**doc, **self.extra}
+
+
+def track_parameter(track, x, y):
+    """(parameter, distance to the track) of places (x, y) along a track [[parameter, x, y],
+    ...]: those of the nearest point of its polyline, the parameter linear along each piece."""
+    x, y = np.asarray(x, float), np.asarray(y, float)
+    best_d2, best_t = np.full(x.shape, np.inf), np.zeros(x.shape)
+    for (t0, x0, y0), (t1, x1, y1) in zip(track[:-1], track[1:]):
+        ux, uy = x1 - x0, y1 - y0
+        length2 = ux * ux + uy * uy
+        u = np.zeros(x.shape) if length2 == 0 else \
+            np.clip(((x - x0) * ux + (y - y0) * uy) / length2, 0.0, 1.0)
+        d2 = (x - x0 - u * ux) ** 2 + (y - y0 - u * uy) ** 2
+        nearer = d2 < best_d2
+        best_d2[nearer], best_t[nearer] = d2[nearer], (t0 + u * (t1 - t0))[nearer]
+    return best_t, np.sqrt(best_d2)
 
 
 def distance_along(path, x, y):

@@ -27,7 +27,9 @@ def drift_points(corridor, results):
     for t, coefs, knot in zip(corridor.at, corridor.coefs, corridor.knots):
         r = by_index[knot["segment"]]
         x, y = _centre(r)
-        own = _shift([r["transform"][k] for k in KEYS], x, y) if r.get("transform") else None
+        # a segment's own estimate is drawn once, at its centre's knot
+        own = _shift([r["transform"][k] for k in KEYS], x, y) \
+            if r.get("transform") and "edge" not in knot else None
         rows.append((float(t), *_shift(coefs, x, y), own, r.get("rmse_2d"), knot["bridged"]))
     return rows
 
@@ -65,11 +67,16 @@ def drift_svg(rows, width=720, height=300, pad=45):
     return "".join(parts)
 
 
+def _edge(knot):
+    """A knot where the trusted stretch starts or ends, not at its segment's centre."""
+    return f" ({knot['edge']})" if "edge" in knot else ""
+
+
 def write_corridor_report(path, corridor, results):
     """An HTML page: the drift plot and a table of the segments."""
     rows = drift_points(corridor, results)
     body = "".join(
-        f"<tr><td>{k['segment']}</td><td>{t:.2f}</td><td>{html.escape(str(k['status']))}</td>"
+        f"<tr><td>{k['segment']}{_edge(k)}</td><td>{t:.2f}</td><td>{html.escape(str(k['status']))}</td>"
         f"<td>{html.escape(str(k['verdict']))}</td><td>{'yes' if k['bridged'] else ''}</td>"
         f"<td>{dx * 100:.1f}</td><td>{dy * 100:.1f}</td>"
         f"<td>{html.escape(str(k.get('reason', '')))[:300]}</td></tr>"

@@ -89,7 +89,7 @@ def register_corridor(ortho, pointclouds, folder, params=None, progress=NO_PROGR
     results = [read_result(s["folder"]) or _missing(s, manifest) for s in specs]
     write_json(paths["segments"], results, default=str)
     corridor = build_corridor(results, _crs_name(grid.crs_wkt), plan.parameter, plan.path,
-                              params.accept_doubtful, params.max_jump, plan.track)
+                              plan.track, params.accept_doubtful, params.max_jump)
     write_corridor_json(paths["corridor"], corridor)
     write_shift_field(paths["shift_field"], corridor, params.shift_cell, params.shift_buffer,
                       progress.sub(0.96, 0.99))
@@ -142,7 +142,10 @@ def _forget_segments(folder):
 
 def _finished(seg_folder):
     result = read_result(seg_folder)
-    return result is not None and result.get("status") in FINISHED
+    if result is None or result.get("status") not in FINISHED:
+        return False
+    # a registered segment from before the joint adjustment lacks its paint windows
+    return result["status"] != "ok" or "windows" in result
 
 
 def _entry(result):

@@ -1,6 +1,7 @@
 """One segment's task: its points and ortho window, the existing chain, its verdict.
 
 A plain function of a plain dict, so a Dask worker, a loop or a notebook runs it the same way.
+A registered segment's result carries its paint windows as well, for the joint adjustment.
 It writes `segment.json` in the segment's folder last (atomically): a segment is finished when
 that file is there. A refusal (too few markings, a failed verification, no points) is an
 outcome, not an error; anything else raises, for the engine to retry.
@@ -12,6 +13,7 @@ import time
 
 from ..atomic import write_json
 from ..errors import Cancelled, SemregError
+from ..match.refine import window_pairs
 from ..pipeline import RegisterParams, register
 from ..rasterize.reproject import Reprojection
 from ..transform import read_transform_json
@@ -61,12 +63,21 @@ def run_segment(spec):
 
 def _register(window, laz, folder, params):
     paths, manifest = register(window, [laz], folder, RegisterParams(**params))
-    _, _, doc = read_transform_json(paths["transform"])
+    affine, _, doc = read_transform_json(paths["transform"])
     return {"status": "ok", "verdict": manifest["verification"]["verdict"],
             "transform": {k: doc[k] for k in KEYS}, "model": doc.get("model"),
             "kept": manifest["stages"]["filter"]["kept"],
             "rmse_2d": doc.get("residuals", {}).get("rmse_2d"),
-            "timings_s": manifest["timings_s"]}
+            "timings_s": manifest["timings_s"], "windows": _windows(paths, affine)}
+
+
+def _windows(paths, affine):
+    """The paint windows that align under the segment's transform, for the joint adjustment
+    of all segments (core/corridor/joint.py): target and reference points, information."""
+    pairs = window_pairs(paths["ortho_semantic"], paths["intensity_semantic"], affine,
+                         coverage=paths["intensity"])
+    return {"src": pairs.src.tolist(), "dst": pairs.dst.tolist(),
+            "information": pairs.information.tolist()}
 
 
 def _verdict(folder):

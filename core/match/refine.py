@@ -16,7 +16,8 @@ correlation. Only the part of a window the point cloud covers is compared (when 
 given): a marking the drive only half saw would otherwise pull the window towards its seen half.
 
 With the model `auto`, the windows' fit is an affine whose shear and second scale are drawn
-towards the similarity (estimate.fit_weighted, prior DISTORTION). On 25 randomized scenes
+towards the similarity (estimate.fit_weighted, prior DISTORTION); windows far off the
+others' agreement are down-weighted (estimate.fit_robust). On 25 randomized scenes
 with affine truths (bench_robustness seeds, refined from each run's kept matches) the
 check-point RMSE was 1.31 cm median, 2.27 cm 90th percentile, 22 scenes within 2 cm, against
 3.06 / 5.06 cm for the matches' own fits; choosing between it and the similarity by held-out
@@ -37,7 +38,7 @@ import cv2
 import numpy as np
 
 from ..errors import EstimationError, OverlapError
-from ..estimate import AUTO, fit_transform, fit_weighted
+from ..estimate import AUTO, fit_robust, fit_transform
 from .. import threads
 from ..matches import Matches
 from ..progress import NO_PROGRESS
@@ -187,8 +188,8 @@ def _fit_windows(src, dst, info, fit):
     """(Fit, how its model was chosen) of the window pairs: the user's model, or with `auto`
     (fit.selection set) the affine drawn towards the similarity."""
     if not fit.selection:
-        return fit_weighted(src, dst, info, fit.model), None
-    return fit_weighted(src, dst, info, "affine", DISTORTION), (
+        return fit_robust(src, dst, info, fit.model), None
+    return fit_robust(src, dst, info, "affine", DISTORTION), (
         f"affine on the refinement's windows, its shear and second scale drawn towards the "
         f"similarity (prior {DISTORTION:g})")
 

@@ -7,6 +7,7 @@ import laspy
 import numpy as np
 import pytest
 
+from semantic_registration.core.corridor.correction import read_corridor_json
 from semantic_registration.tests.core.crs_copies import reprojected
 
 pytestmark = pytest.mark.slow
@@ -40,8 +41,6 @@ def run(qgis_process, drive, tmp_path_factory):
 
 
 def _corridor(path):
-    from semantic_registration.core.corridor.correction import read_corridor_json
-
     return read_corridor_json(path)
 
 
@@ -98,18 +97,22 @@ def test_shift_field_is_the_correction_per_place(run, qgis_app):
         assert np.hypot(dx[row, col] - (vx[0] - cx), dy[row, col] - (vy[0] - cy)) < 0.005
 
 
-def test_refused_segment_is_bridged_and_flagged(run):
+def test_refused_segment_is_bridged_and_flagged(run, drive):
     folder, results, err = run
     assert results["FLAGGED"] == "1"
     corridor = _corridor(results["CORRIDOR"])
-    knot = corridor.knots[1]
+    centres = [i for i, k in enumerate(corridor.knots) if "edge" not in k]
+    assert [corridor.knots[i]["segment"] for i in centres] == [0, 1, 2]
+    knot = corridor.knots[centres[1]]
     assert knot["bridged"] and knot["status"] == "refused" and knot["reason"]
+    assert knot["windows"] == 0 and corridor.knots[centres[0]]["windows"] > 0
     assert "segment 1 bridged" in err
-    # its a–f are the line between the trusted neighbours at its time, not its own estimate
-    t = corridor.at
-    w = (t[1] - t[0]) / (t[2] - t[0])
-    assert np.allclose(corridor.coefs[1], (1 - w) * corridor.coefs[0] + w * corridor.coefs[2],
-                       rtol=0, atol=1e-9)
+    # no estimate of its own: its neighbours' windows carry the correction across it (at its
+    # centre 3.6 cm from the truth, where the line between the neighbours' knots is 7.5 cm off)
+    x0, y0, x1, y1 = json.loads((folder / "segment_001" / "segment.json").read_text())["bounds"]
+    x, y, t = [(x0 + x1) / 2], [(y0 + y1) / 2], [corridor.at[centres[1]]]
+    fitted, truth = corridor.apply(x, y, t), _corridor(drive["truth"]).apply(x, y, t)
+    assert np.hypot(fitted[0][0] - truth[0][0], fitted[1][0] - truth[1][0]) < 0.06
     assert not (folder / "segment_001" / "run" / "transform.json").exists()
     report = (folder / "corridor_report.html").read_text()
     assert report.count("<svg") == 1 and report.count("<td>yes</td>") == 1

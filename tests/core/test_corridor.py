@@ -12,6 +12,8 @@ from semantic_registration.core.corridor.correction import (Corridor, read_corri
 from semantic_registration.core.corridor.engine import dask_available, run_tasks
 from semantic_registration.core.corridor.plan import plan_segments
 from semantic_registration.core.errors import InputError, RefusedError
+from semantic_registration.core.estimate import fit_robust
+from semantic_registration.core.match.refine import DISTORTION
 from semantic_registration.core.transform import Affine
 
 X0, Y0 = 250000.0, 2650000.0
@@ -151,10 +153,22 @@ def test_the_track_survives_the_json(tmp_path):
     assert np.array_equal(read_corridor_json(tmp_path / "c.json").track, corridor.track)
 
 
+TRACK = [[t, X0 + 10.0 * t, Y0 + 30.0] for t in np.arange(0.0, 20.5, 0.5)]   # 10 m/s along x
+
+
 def _result(i, centre, affine, status="ok", verdict="ok"):
-    return {"index": i, "centre": centre, "points": 1000, "status": status, "verdict": verdict,
-            "bounds": (X0 + 40 * i, Y0, X0 + 40 * i + 40, Y0 + 60), "kept": 50,
-            "transform": dict(zip("abcdef", _coefs(affine))), "reason": "too few markings"}
+    """Segment i of 40 m (4 s); registered ones carry windows across the road at its centre
+    that `affine` fits exactly."""
+    result = {"index": i, "centre": centre, "lo": 4.0 * i, "hi": 4.0 * i + 4, "points": 1000,
+              "status": status, "verdict": verdict, "kept": 50,
+              "bounds": (X0 + 40 * i, Y0, X0 + 40 * i + 40, Y0 + 60),
+              "transform": dict(zip("abcdef", _coefs(affine))), "reason": "too few markings"}
+    if status == "ok":
+        src = np.column_stack([np.full(9, X0 + 10.0 * centre), Y0 + np.linspace(22, 38, 9)])
+        result["windows"] = {"src": src.tolist(),
+                             "dst": np.column_stack(affine.apply(*src.T)).tolist(),
+                             "information": np.broadcast_to(np.eye(2) / 2, (9, 2, 2)).tolist()}
+    return result
 
 
 def test_refused_and_outlying_segments_are_bridged_and_flagged():
@@ -162,25 +176,66 @@ def test_refused_and_outlying_segments_are_bridged_and_flagged():
     results = [_result(0, 2.0, shift[0]), _result(1, 6.0, shift[1], "refused", "failed"),
                _result(2, 10.0, Affine.similarity(1.0, 0.0, 1.5, -0.3)),   # 1 m off
                _result(3, 14.0, shift[3]), _result(4, 18.0, shift[4], verdict="doubtful")]
-    corridor = build_corridor(results, "EPSG:3826", "gps_time", None)
+    corridor = build_corridor(results, "EPSG:3826", "gps_time", None, TRACK)
     flags = {k["segment"]: k for k in corridor.knots}
     assert corridor.extra["flagged_segments"] == [1, 2, 4]
     assert "failed" in flags[1]["reason"] and "neighbours" in flags[2]["reason"]
     assert "doubtful" in flags[4]["reason"]
+    assert [k["windows"] for k in corridor.knots if "edge" not in k] == [9, 0, 0, 9, 0]
     x, y = np.array([X0 + 100.0]), np.array([Y0 + 30.0])
     for t in (6.0, 10.0):       # bridged: the line between segments 0 and 3
         gx, _ = corridor.apply(x, y, [t])
-        assert gx[0] - x[0] == pytest.approx(0.5 + 0.03 * (t - 2.0) / 12.0, abs=1e-9)
-    gx, _ = corridor.apply(x, y, [18.0])    # after the last trusted knot: it holds
-    assert gx[0] - x[0] == pytest.approx(0.53, abs=1e-9)
-    accepted = build_corridor(results, "EPSG:3826", "gps_time", None, accept_doubtful=True)
+        assert gx[0] - x[0] == pytest.approx(0.5 + 0.03 * (t - 2.0) / 12.0, abs=1e-6)
+    # the line goes on to where the last trusted segment ends, and holds after it
+    gx, _ = corridor.apply(np.repeat(x, 2), np.repeat(y, 2), [16.0, 18.0])
+    assert gx - x[0] == pytest.approx([0.535, 0.535], abs=1e-6)
+    accepted = build_corridor(results, "EPSG:3826", "gps_time", None, TRACK,
+                              accept_doubtful=True)
     assert accepted.extra["flagged_segments"] == [1, 2]
+
+
+def test_the_joint_fit_keeps_a_drifting_heading_rigid_beside_the_track():
+    """The truth: a shift that bends along the drive and a slowly turning heading, rigid at
+    each moment; windows within 4 m of the track, good to a centimetre. Each segment's own
+    affine (fitted as the chain's refinement fits one) turns by what its few metres across
+    the road cannot pin down; the knots fitted together on the same windows, rigid, stay
+    right 30 m from the track."""
+    rng = np.random.default_rng(7)
+
+    def truth(x, y, t):
+        th = np.radians(0.05) * np.sin(t / 40.0)
+        sx, sy = 0.6 + 0.0005 * t ** 2, -0.3 + 0.02 * t
+        cx, cy = X0 + 10.0 * t, Y0 + 30.0
+        dx, dy = x - cx, y - cy
+        return (cx + np.cos(th) * dx - np.sin(th) * dy + sx,
+                cy + np.sin(th) * dx + np.cos(th) * dy + sy)
+
+    results, own = [], []
+    for i in range(5):
+        t = rng.uniform(4.0 * i, 4.0 * i + 4, 100)
+        src = np.column_stack([X0 + 10.0 * t, Y0 + 30.0 + rng.uniform(-4, 4, 100)])
+        dst = np.column_stack(truth(*src.T, t)) + rng.normal(0, 0.01, (100, 2))
+        info = np.broadcast_to(np.eye(2) / 2, (100, 2, 2))
+        fit = fit_robust(src, dst, info, "affine", DISTORTION).transform
+        own.append(_coefs(fit))
+        result = _result(i, 4.0 * i + 2, fit)
+        result["windows"] = {"src": src.tolist(), "dst": dst.tolist(),
+                             "information": info.tolist()}
+        results.append(result)
+    joint = build_corridor(results, "EPSG:3826", "gps_time", None, TRACK)
+    separate = Corridor([r["centre"] for r in results], own, "EPSG:3826")
+    t = np.linspace(2.0, 18.0, 50)
+    x, y = X0 + 10.0 * t, np.full(50, Y0 + 60.0)          # 30 m beside the track
+    tx, ty = truth(x, y, t)
+    err = {name: np.hypot(*(np.array(c.apply(x, y, t)) - (tx, ty))).max()
+           for name, c in (("joint", joint), ("separate", separate))}
+    assert err["joint"] < 0.02 and err["separate"] > 2.5 * err["joint"]
 
 
 def test_no_trusted_segment_is_refused_with_the_reasons():
     results = [_result(0, 2.0, Affine(), "refused", "failed")]
     with pytest.raises(RefusedError, match="segment 0: refused, verdict failed: too few markings"):
-        build_corridor(results, "EPSG:3826", "gps_time", None)
+        build_corridor(results, "EPSG:3826", "gps_time", None, TRACK)
 
 
 def _spec(i, payload):

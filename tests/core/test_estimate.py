@@ -2,7 +2,8 @@ import numpy as np
 import pytest
 
 from semantic_registration.core.errors import EstimationError
-from semantic_registration.core.estimate import fit_transform, fit_weighted, leave_one_out
+from semantic_registration.core.estimate import (fit_robust, fit_transform, fit_weighted,
+                                                 leave_one_out)
 from semantic_registration.core.transform import Affine
 
 TRUE = Affine(1.0021, -0.0349, 0.0351, 0.9985, -91000.4, 8700.9)  # absolute, TWD97-sized
@@ -133,6 +134,20 @@ def test_weighted_pairs_count_only_the_directions_they_fix():
     fit = fit_weighted(src, noisy, info, "affine")
     assert _largest(fit.transform, TRUE, src) < 1e-6
     assert _largest(fit_transform(src, noisy).transform, TRUE, src) > 0.05
+
+
+def test_a_few_windows_off_by_centimetres_barely_move_the_robust_fit():
+    rng = np.random.default_rng(5)
+    src, dst = _pairs(n=80)
+    info = np.broadcast_to(np.eye(2) / 2, (80, 2, 2))
+    noisy = dst + rng.normal(0, 0.002, (80, 2))
+    # a tenth of the windows, all at one end, pushed 6 cm one way: a marking segmented on
+    # one side only
+    far = np.argsort(src[:, 0])[-8:]
+    noisy[far, 1] += 0.06
+    robust = fit_robust(src, noisy, info, "affine").transform
+    plain = fit_weighted(src, noisy, info, "affine").transform
+    assert _largest(robust, TRUE, src) < 0.005 < _largest(plain, TRUE, src)
 
 
 def test_pairs_on_parallel_lines_cannot_fix_the_transform():
