@@ -48,6 +48,10 @@ class SiftFlann:
                         np.ascontiguousarray(desc, np.float32),
                         np.array([p.response for p in points], np.float32), (w, h))
 
+    def detect_many(self, images):
+        """Features of each image, in order (OpenCV's SIFT threads inside each)."""
+        return [self.detect(image) for image in images]
+
     def pair(self, f0, f1):
         if len(f0) < 2 or len(f1) < 2:
             return NO_PAIRS

@@ -55,8 +55,8 @@ class WindowMatcher:
         if reference is None:
             ref_view = View(window.grid)
             ref_image, ref_classes = self._timed("render", self.reference.render, ref_view)
-            ref_features, tgt_features = self._timed("detect", self._detect_both, ref_image,
-                                                     tgt_image)
+            ref_features, tgt_features = self._timed("detect", self.method.detect_many,
+                                                     [ref_image, tgt_image])
             reference = (ref_features, ref_view, ref_classes)
         else:
             tgt_features = self._timed("detect", self.method.detect, tgt_image)
@@ -78,13 +78,6 @@ class WindowMatcher:
             self.dropped["prior"] += int((~near).sum())
             pairs = pairs.subset(near)
         return pairs
-
-    def _detect_both(self, ref_image, tgt_image):
-        """Features of both images: at once when the method can (detect_many)."""
-        many = getattr(self.method, "detect_many", None)
-        if many is not None:
-            return tuple(many([ref_image, tgt_image]))
-        return self.method.detect(ref_image), self.method.detect(tgt_image)
 
     def _timed(self, what, fn, *args):
         t = time.perf_counter()
