@@ -28,7 +28,7 @@ def main():
     lengths = [args.length / 2, args.length] if args.half else [args.length]
     table = []
     for length in lengths:
-        scene = _scene(args.cache, args.seed, length, args.density, args.cell)
+        scene = _scene(args, length)
         n = json.load(open(os.path.join(os.path.dirname(scene["vrt"]), "corridor_scene.json"))
                       )["drive"]["points"]
         print(f"scene: {length:g} m, {n / 1e6:.2f} M points, {len(scene['laz'])} LAZ tiles")
@@ -45,6 +45,8 @@ def _args():
     ap.add_argument("--density", type=float, default=1300.0)
     ap.add_argument("--cell", type=float, default=0.04)
     ap.add_argument("--seed", type=int, default=1)
+    ap.add_argument("--bend-every", type=float, default=300.0,
+                    help="metres of road per turn (0: a straight drive)")
     ap.add_argument("--workers", type=lambda s: [int(v) for v in s.split(",")], default=[1, 2])
     ap.add_argument("--segment", type=float, default=40.0)
     ap.add_argument("--half", action="store_true")
@@ -52,15 +54,17 @@ def _args():
     return ap.parse_args()
 
 
-def _scene(cache, seed, length, density, cell):
+def _scene(args, length):
     from semantic_registration.core.synthetic.corridor import CorridorParams, generate_corridor
 
-    folder = os.path.join(cache, f"scene_{seed}_{length:g}_{density:g}_{cell:g}")
+    folder = os.path.join(args.cache, f"scene_{args.seed}_{length:g}_{args.density:g}_"
+                                      f"{args.cell:g}_bend{args.bend_every:g}")
     done = os.path.join(folder, "corridor_scene.json")
     if not os.path.exists(done):
         t = time.perf_counter()
-        generate_corridor(folder, CorridorParams(seed=seed, length=length, density=density,
-                                                 cell=cell))
+        generate_corridor(folder, CorridorParams(seed=args.seed, length=length,
+                                                 density=args.density, cell=args.cell,
+                                                 bend_every=args.bend_every))
         print(f"scene made in {time.perf_counter() - t:.0f} s")
     return {"vrt": os.path.join(folder, "ortho.vrt"),
             "laz": sorted(glob.glob(os.path.join(folder, "laz", "*.laz"))),

@@ -1,16 +1,18 @@
-"""A corridor scene: a long drive with a drifting trajectory, delivered as tiles.
+"""A corridor scene: a long winding drive with a drifting trajectory, delivered as tiles.
 
 The street is the demo's layout made long (junctions every `junction_every` metres), with bare
 sections where the road carries no paint at all (fresh asphalt: neither sensor sees a
-marking). The drive is scanned in true coordinates by the usual simulator, then every point is
-moved by the trajectory's error at its GPS time (drift.py) and written to the LAZ tile its
-erroneous x falls in. The ortho is rendered once and cut into GeoTIFF tiles with a VRT over
-them. The truth is the correction along the drive, as a corridor JSON with a knot every
-TRUTH_STEP seconds (its linear interpolation is within a fraction of a millimetre).
+marking). It is drawn and scanned straight by the usual layout and simulator, then bent along
+a winding path (bend.py: a turn every `bend_every` metres). Every point is moved by the bend
+and then by the trajectory's error at its GPS time (drift.py), and written to the LAZ tile its
+erroneous x falls in. The ortho is rendered straight once and resampled through the bend into
+tiles on a grid of `tile_length` (tiles the road misses are left out, as a corridor flight's
+mosaic has none there), with a VRT over them. The truth is the correction along the drive, as
+a corridor JSON with a knot every TRUTH_STEP seconds (its linear interpolation is within a
+fraction of a millimetre).
 
 Files: laz/drive_NNN.laz, ortho/ortho_NNN.tif, ortho.vrt, truth_corridor.json,
-markings_truth.gpkg, corridor_scene.json. The truth is not a straight road's only property:
-the drive has no curves (the layouts' curves are single scenes, not a path), said in README.
+markings_truth.gpkg, corridor_scene.json.
 """
 import contextlib
 import copy
@@ -27,8 +29,9 @@ from shapely.geometry import box
 from ..atomic import atomic_path, write_json
 from ..corridor.correction import Corridor, write_corridor_json
 from ..progress import NO_PROGRESS
-from ..raster_io import GTIFF_OPTIONS, crs_wkt as to_wkt
+from ..raster_io import Grid, RasterWriter, crs_wkt as to_wkt
 from ..transform import Affine
+from .bend import Bend, resample
 from .drift import Drift
 from .layout import make_layout
 from .lidar import simulate_drive
@@ -48,7 +51,8 @@ class CorridorParams:
     crs: str = "EPSG:3826"
     origin: tuple = (250000.0, 2650000.0)
     junction_every: float = 150.0
-    tile_length: float = 100.0      # metres of x per LAZ tile and per ortho tile
+    tile_length: float = 100.0      # metres of x per LAZ tile; ortho tiles are this square
+    bend_every: float = 300.0       # metres of road per turn of 10-30 degrees (0: straight)
     bare: tuple = ((0.3, 0.4),)     # fractions of the length with no paint
     error_max: float = 1.2          # metres: the drift's wandering shift stays under this
     heading_max_deg: float = 0.05
@@ -63,22 +67,27 @@ def generate_corridor(folder, params=None, progress=NO_PROGRESS):
     layout = make_layout(params.seed, params.length, tuple(params.origin),
                          intersection_every=params.junction_every)
     _strip_bare(layout, params)
-    drift = Drift(layout.trajectory, params.seed, params.error_max, params.heading_max_deg,
-                  params.outage)
+    bend = Bend(layout.bounds[0], layout.road_y, params.length, params.seed, params.bend_every)
+    drift = Drift(bend.geometry(layout.trajectory, 0.5), params.seed, params.error_max,
+                  params.heading_max_deg, params.outage)
     paths = {"markings": os.path.join(folder, "markings_truth.gpkg"),
              "vrt": os.path.join(folder, "ortho.vrt"),
              "truth": os.path.join(folder, "truth_corridor.json"),
              "scene": os.path.join(folder, "corridor_scene.json")}
-    _write_markings(paths["markings"], layout.markings, wkt)
-    paths["ortho_tiles"] = _ortho_tiles(layout, folder, params, wkt, progress.sub(0.0, 0.4))
+    _write_markings(paths["markings"], [dataclasses.replace(m, geometry=bend.geometry(
+        m.geometry)) for m in layout.markings], wkt)
+    paths["ortho_tiles"] = _ortho_tiles(layout, bend, folder, params, wkt,
+                                        progress.sub(0.0, 0.4))
     with _scratch(os.path.join(folder, ".true_drive.laz")) as true_drive:
         drive = simulate_drive(layout, true_drive, Affine(), wkt, params.density, params.seed,
                                progress.sub(0.4, 0.85))
-        paths["laz"] = _drifted_tiles(true_drive, folder, layout, drift, params,
+        paths["laz"] = _drifted_tiles(true_drive, folder, layout, bend, drift, params,
                                       progress.sub(0.85, 1.0))
     truth = _truth(drift, drive["duration_s"], params.crs)
     write_corridor_json(paths["truth"], truth)
-    write_json(paths["scene"], {"params": asdict(params), "drive": drive,
+    write_json(paths["scene"], {"params": asdict(params), "drive": drive, "turns": [
+        {"at_m": c, "degrees": math.degrees(a), "least_radius_m": 4 * w / (math.pi * abs(a))}
+        for c, a, w in bend.turns],
                                 "error_m": _error_summary(drift, drive["duration_s"])},
                default=float)
     progress.set(1.0)
@@ -114,27 +123,37 @@ def _without(markings, cut):
     return kept
 
 
-def _ortho_tiles(layout, folder, params, wkt, progress):
-    """The ortho rendered once, cut into tiles of tile_length metres, and a VRT over them."""
+def _ortho_tiles(layout, bend, folder, params, wkt, progress):
+    """The ortho rendered straight once, resampled through the bend into square tiles of
+    tile_length metres (those the scene misses are not written), and a VRT over them."""
     os.makedirs(os.path.join(folder, "ortho"), exist_ok=True)
     tiles = []
     with _scratch(os.path.join(folder, ".ortho_full.tif")) as full:
-        grid = render_ortho(layout, full, params.cell, wkt, params.seed, progress)
+        straight = render_ortho(layout, full, params.cell, wkt, params.seed,
+                                progress.sub(0.0, 0.8))
+        source = gdal.Open(full)
+        grid = Grid.covering(bend.bounds(layout.bounds), params.cell, wkt, snap_to=straight)
         step = max(1, round(params.tile_length / params.cell))
-        for k, col0 in enumerate(range(0, grid.width, step)):
-            out = os.path.join(folder, "ortho", f"ortho_{k:03d}.tif")
-            with atomic_path(out) as tmp:
-                gdal.Translate(tmp, full, srcWin=[col0, 0, min(step, grid.width - col0),
-                                                  grid.height],
-                               creationOptions=GTIFF_OPTIONS)
+        windows = list(grid.windows(step))
+        for k, window in enumerate(windows):
+            progress.step(0.8 + 0.2 * k / len(windows))
+            tile = grid.window(*window)
+            image = resample(bend, source, straight, tile)
+            if image is None or not image.any():
+                continue
+            out = os.path.join(folder, "ortho", f"ortho_{len(tiles):03d}.tif")
+            with RasterWriter(out, tile, bands=3, nodata=0) as writer:
+                writer.write(image)
             tiles.append(out)
+        source = None
     with atomic_path(os.path.join(folder, "ortho.vrt")) as tmp:
         gdal.BuildVRT(tmp, tiles).FlushCache()     # GDAL names the tiles relative to it
     return tiles
 
 
-def _drifted_tiles(true_drive, folder, layout, drift, params, progress):
-    """The true drive moved by the drift at each point's GPS time, split into x tiles."""
+def _drifted_tiles(true_drive, folder, layout, bend, drift, params, progress):
+    """The true drive bent, moved by the drift at each point's GPS time, split into x
+    tiles."""
     os.makedirs(os.path.join(folder, "laz"), exist_ok=True)
     x0 = layout.bounds[0]
     n = max(1, math.ceil(params.length / params.tile_length))
@@ -142,7 +161,7 @@ def _drifted_tiles(true_drive, folder, layout, drift, params, progress):
     with laspy.open(true_drive) as reader, _TileWriters(paths, reader.header) as writers:
         total, done = max(reader.header.point_count, 1), 0
         for pts in reader.chunk_iterator(CHUNK):
-            x, y = drift.error(pts.x, pts.y, pts.gps_time)
+            x, y = drift.error(*bend.forward(pts.x, pts.y), pts.gps_time)
             pts.x, pts.y = x, y
             k = np.clip(((x - x0) // params.tile_length).astype(int), 0, n - 1)
             writers.write(pts, k)

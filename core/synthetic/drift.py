@@ -22,6 +22,11 @@ class Drift:
                  outage=(0.6, 150.0, 0.3)):
         rng = np.random.default_rng([seed, 15])
         self.trajectory = trajectory
+        # the track's vertices by distance driven: a winding track has thousands of them,
+        # which shapely's interpolation would walk for every point
+        xy = shapely.get_coordinates(trajectory)
+        self._along = np.concatenate([[0.0], np.cumsum(np.hypot(*np.diff(xy, axis=0).T))])
+        self._xy = xy
         heading = rng.uniform(0, 2 * math.pi)
         self.mean = 0.6 * error_max * np.array([math.cos(heading), math.sin(heading)])
         # two waves per axis, long against a segment, so the drift is smooth along the drive
@@ -50,8 +55,9 @@ class Drift:
 
     def vehicle(self, t):
         """The vehicle's true position (n, 2) at GPS times t."""
-        pts = shapely.line_interpolate_point(self.trajectory, SPEED * np.asarray(t, float))
-        return shapely.get_coordinates(pts)
+        d = SPEED * np.asarray(t, float)
+        return np.column_stack([np.interp(d, self._along, self._xy[:, 0]),
+                                np.interp(d, self._along, self._xy[:, 1])])
 
     def error(self, x, y, t):
         """Point-cloud coordinates of true points (x, y) scanned at times t."""
