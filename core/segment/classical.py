@@ -10,7 +10,8 @@ stroke width, holes, contrast against both sides, paint colour), and two within 
 that together make an arrow are joined (a soft shadow edge breaks heads off); (3) a part
 that fits no marking shape is split — by paint colour, along the seams between digits
 painted closer than the sensor resolves, off fainter ground grown onto it (a kerb's bright
-asphalt on a stop line's end), around a box-shaped hole, by stroke width, along a straight
+asphalt on a stop line's end), around a box-shaped hole, by stroke width, across a line that
+bends (a curved road's lines, into straight pieces that stay one line), along a straight
 run — and measured again; (4) rules name parts and groups of parts
 (shapes.py, groups.py, rules.py); (5) each kept part's edge is moved to its half-contrast
 level.
@@ -33,6 +34,7 @@ and in the ortho the red line touches the kerb and, in shade, is barely brighter
 asphalt. Kerb edges and parked cars' sills are the intensity raster's false positives; roof
 parapets and façade bands the ortho's.
 """
+import itertools
 import math
 
 import cv2
@@ -43,7 +45,7 @@ from .extract import (EDGE_KEEP, GROW_TEXTURE, MIN_BLUR, brightness, contrast_sc
                       paint_mask, undo_max_filter)
 from .parts import find_parts, measure
 from .rules import classify
-from .shapes import BAR_STROKE, BIG_HOLE, SHAFT_MAX, kind
+from .shapes import BAR_STROKE, BIG_HOLE, SHAFT_MAX, THICK_SHARE, kind
 from .standards import ARROW_MAX, DIGIT_HEIGHT, DIGIT_MAX, LINE_WIDTH
 
 HALO_M = 8.0             # m of context around a window's core: the largest marking fits
@@ -75,6 +77,9 @@ JOINABLE = (None, "bar", "line", "arrow")   # kinds of part an arrow may be brok
 LONG_RUN = ARROW_MAX     # m: a straight run longer than any arrow is a line
 RUN_TILTS = np.radians([-0.4, 0.0, 0.4])   # around each line's direction, for the run
 SYMBOLS = ("arrow", "bar", "zone", "square")   # what a line may be split off for
+CURVE_MIN = 3.0          # m: a bent stroke shorter than this is no line of a curved road
+CURVE_SLACK = 1.5        # cells beyond half a stroke that a curved line's pixels may stray
+_CURVES = itertools.count(1)   # ids shared by the pieces of one curved line
 FAINT_PART = 0.4         # of the way from the road to a part's paint: fainter pixels are
                          # other ground grown onto it
 PAINT_PEAK = 90          # percentile of a part's contrast taken as its paint's (the faint
@@ -173,19 +178,24 @@ def _fill_small_holes(mask, max_px):
 def _decompose(part, logb, hue, cell, contrast, depth=5):
     """Touching markings make one part: split paint colours apart, then a part that fits no
     shape by its seams, contrast, outlines and widths; measure the pieces again."""
-    pieces = _split_colours(part, hue)
+    pieces, curve = _split_colours(part, hue), 0
     if not pieces and depth > 0 and kind(part, cell) is None:
         pieces = _split_seams(part, logb, hue, cell) or \
             _split_faint(part, contrast, logb, hue, cell) or \
             _split_long_line(part, logb, hue, cell) or _split_box(part, cell) or \
-            _split_widths(part, cell) or _split_line(part, cell)
+            _split_widths(part, cell)
+        if not pieces:
+            pieces = _split_curve(part, cell)
+            curve = (part.curve or next(_CURVES)) if pieces else 0
+        pieces = pieces or _split_line(part, cell)
     if not pieces or depth == 0:
         return [part]
     out = []
     for crop, box in pieces:
         if crop.sum() * cell[0] * cell[1] >= MIN_AREA:
-            out += _decompose(measure(crop, box, logb, hue, cell), logb, hue, cell, contrast,
-                              depth - 1)
+            piece = measure(crop, box, logb, hue, cell)
+            piece.curve = curve
+            out += _decompose(piece, logb, hue, cell, contrast, depth - 1)
     return out
 
 
@@ -354,11 +364,38 @@ def _split_widths(part, cell):
     if d < 3:
         return None
     disk = cv2.getStructuringElement(cv2.MORPH_ELLIPSE, (d, d))
-    wide = cv2.morphologyEx(part.mask.astype(np.uint8), cv2.MORPH_OPEN, disk) > 0
+    # padded: OpenCV's erosion takes what lies beyond the crop for paint, which keeps any
+    # stroke along the crop's edge (a curved line's crest) as if it were wide
+    padded = np.pad(part.mask.astype(np.uint8), d)
+    wide = cv2.morphologyEx(padded, cv2.MORPH_OPEN, disk)[d:-d, d:-d] > 0
     thin = part.mask & ~(cv2.dilate(wide.astype(np.uint8), np.ones((3, 3), np.uint8)) > 0)
     if not wide.any() or not thin.any():
         return None
     return _components(wide, part.box) + _components(thin, part.box)
+
+
+def _split_curve(part, cell):
+    """A line that bends (the edge or centre line of a curved road) cut across its chord in
+    two, until each piece is straight enough to measure as a line (rules.py chains the pieces
+    back into one line by their `curve`). Only a thin stroke along one smooth arc — a cubic
+    across the chord holds every pixel within half a stroke — so car rims, glued corners and
+    kerb outlines stay whole."""
+    if part.stroke >= BAR_STROKE or part.thick > THICK_SHARE or part.length < CURVE_MIN \
+            or part.width <= part.stroke + 2 * max(cell):     # it does not bend
+        return None
+    xy = part.points(cell) - np.asarray(part.centre)
+    u, v = xy @ part.axis, xy @ part.normal
+    off = v - np.polyval(np.polyfit(u, v, 3), u)
+    if np.abs(off).max() > part.stroke / 2 + CURVE_SLACK * max(cell):
+        return None
+    rows, cols = np.nonzero(part.mask)
+    first = u < np.median(u)
+    halves = []
+    for side in (first, ~first):
+        half = np.zeros(part.mask.shape, bool)
+        half[rows[side], cols[side]] = True
+        halves += _components(half, part.box)
+    return halves
 
 
 def _split_line(part, cell):

@@ -102,7 +102,10 @@ def double_lines(lines):
 
 
 def collinear(a, b, max_gap):
-    """True if parts `a` and `b` lie on one axis with a gap of at most `max_gap` m."""
+    """True if parts `a` and `b` lie on one axis with a gap of at most `max_gap` m, or were
+    cut from one curved line."""
+    if a.curve and a.curve == b.curve:
+        return True
     if angle_diff(a.angle, b.angle) > LINE_ANGLE_TOL * 2:
         return False
     longer = a if a.length >= b.length else b

@@ -31,6 +31,7 @@ class Part:
     holes: list           # areas of enclosed holes, m², largest first
     contrast: float       # log ratio of the component's brightness to its surround
     colour: str = "white"  # white, yellow or red (orthos only)
+    curve: int = 0        # pieces cut from one curved line share this id (0: not cut so)
 
     @property
     def axis(self):

@@ -5,6 +5,7 @@ IoU is counted where the sensor sees the ground: off roofs, cars and crowns in t
 on cells with data in the intensity raster (whose truth is moved into point-cloud
 coordinates by the scene's misalignment)."""
 import json
+import math
 
 import cv2
 import numpy as np
@@ -409,3 +410,39 @@ def test_a_worn_arrow_in_two_pieces_is_one_arrow(gap):
     classes = _segment(planes)
     paint = (shaft | head) & ~((np.arange(500) >= 300) & (np.arange(500) < 300 + cut))
     assert (classes[paint] == class_id("straight_arrow")).mean() > 0.9
+
+
+def _arc(centre, radius, width, a0=-math.pi, a1=math.pi):
+    """A band `width` m wide along the circle of `radius` about `centre`, between angles a0
+    and a1 (radians)."""
+    ring = shapely.Point(centre).buffer(radius + width / 2, 512).difference(
+        shapely.Point(centre).buffer(radius - width / 2, 512))
+    far = 4 * radius
+    wedge = shapely.Polygon([centre] + [(centre[0] + far * math.cos(a), centre[1] +
+                                         far * math.sin(a)) for a in np.linspace(a0, a1, 16)])
+    return ring.intersection(wedge)
+
+
+@pytest.mark.parametrize("cell", [0.02, 0.05])
+def test_the_lines_of_a_curved_road_are_found_whole(cell):
+    """A curved road's edge line (60 m radius), its double centre line (200 m) and a dashed
+    lane line between: each continuous line bends more across the window than a line's
+    rectangle allows, so it is cut into straight pieces that keep its class, and the
+    dashes stay dashes."""
+    from semantic_registration.core.segment.classical import ClassicalSegmenter
+
+    size, inside = (24.0, 8.0), shapely.box(0.5, 0.0, 23.5, 8.0)
+    edge = _arc((12.0, -58.5), 60.0, 0.15).intersection(inside)
+    double = [_arc((12.0, -193.5), 200.0 + off, 0.15).intersection(inside)
+              for off in (-0.135, 0.135)]
+    step = 1.0 / 62.5               # 1 m of the dashes' circle: 3 m dashes, 5 m gaps
+    dashes = [_arc((12.0, -58.5), 62.5, 0.15, math.pi / 2 + a, math.pi / 2 + a + 3 * step)
+              for a in np.arange(-11, 9, 8) * step]
+    planes, paint = _drawn([edge, *double, *dashes], cell, size)
+    classes = ClassicalSegmenter((cell, cell), "intensity")(planes,
+                                                            np.ones(paint.shape, bool))[0]
+    grid = _grid(cell, size)
+    for geoms, name in (([edge], "edge_line"), (double, "directional_restriction_line"),
+                        (dashes, "dashed_lane")):
+        truth = burn(grid, [(g, 1) for g in geoms]) > 0
+        assert (classes[truth] == class_id(name)).mean() > 0.9, name
