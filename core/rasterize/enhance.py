@@ -52,8 +52,12 @@ class Encoding:
         self.histogram = np.zeros(65536, np.int64)
         self._limits = None
 
+    @property
+    def stretched(self):
+        return self.normalize != "none"
+
     def observe(self, values):
-        if self.normalize != "none":
+        if self.stretched:
             v = values[np.isfinite(values)]
             self.histogram += np.bincount(np.clip(v, 0, 65535).astype(np.int64),
                                           minlength=65536)

@@ -18,6 +18,7 @@ from scipy import ndimage
 _CROSS = ndimage.generate_binary_structure(2, 1)
 JITTER = 0.02     # cells: breaks the lattice's Delaunay ties, and survives float32 at 2000
 TOL = 1e-3        # barycentric slack, so a cell on the edge between two triangles is filled
+BLOCK = 16        # columns: the strips in which the triangulation's points are inserted
 
 
 def gap_cells(has_data, max_gap):
@@ -103,7 +104,12 @@ def _jitter(rows, cols):
 def _delaunay(corners, shape):
     """Triangles (n, 3, 2) as (row, col) corners."""
     subdiv = cv2.Subdiv2D((-1, -1, shape[1] + 2, shape[0] + 2))
-    subdiv.insert(np.ascontiguousarray(corners[:, ::-1], dtype=np.float32))  # (x=col, y=row)
+    # Subdiv2D finds each new point's triangle by walking from the last one inserted: in
+    # strips of BLOCK columns, consecutive points are near neighbours and the walks stay short
+    # (0.31 s instead of 0.43 s in row order on a 100 m tile at 5 cm; the same triangles)
+    rows, cols = corners[:, 0], corners[:, 1]
+    order = np.lexsort((cols, rows, np.floor(cols) // BLOCK))
+    subdiv.insert(np.ascontiguousarray(corners[order, ::-1], dtype=np.float32))  # (x=col, y=row)
     return subdiv.getTriangleList().reshape(-1, 3, 2)[:, :, ::-1].astype(np.float64)
 
 

@@ -3,13 +3,14 @@ reference raster when one is given).
 
 A run makes three passes, each with bounded memory:
 1. read every file in chunks, drop unusable points, spill the rest into per-tile files;
-2. per tile (core + halo): ground filter, binning, TIN fill of narrow gaps, max filter;
-   the tile's core is kept on disk and, for a stretch, its histogram observed. Tiles are
-   independent, so they run on a thread per core (OpenCV's triangulation and numpy's
-   array loops release the GIL: 10 M points took 10.2–11.1 s on one thread, 7.8–8.5 s on
-   two), and each tile's arrays go to disk, not to the caller, so memory grows with the
-   threads, not with the drive;
-3. write the GeoTIFF tile by tile (band 1 intensity, band 2 ground points per cell).
+2. per tile (core + halo): ground filter, binning, TIN fill of narrow gaps, max filter.
+   Tiles are independent, so they run on a thread per core (OpenCV's triangulation and
+   numpy's array loops release the GIL: 10 M points took 10.2–11.1 s on one thread,
+   7.8–8.5 s on two), and at most one tile more than the threads is held, so memory grows
+   with the threads, not with the drive. Each tile's core goes into the GeoTIFF (band 1
+   intensity, band 2 ground points per cell) as soon as it is done, while the next tiles
+   run; a stretch needs every tile observed first, so its tiles wait on disk for pass 3;
+3. (a stretch only) write the stretched tiles into the GeoTIFF.
 A cancel or an error anywhere leaves no output (RasterWriter writes under a temporary name).
 """
 import dataclasses
@@ -95,14 +96,16 @@ def rasterize_pointcloud(paths, output, *, reference=None, cell_size=None, exten
         summary.update(_spill(infos, store, settings, moving, progress.sub(0.0, 0.5)))
         summary["timings"]["read"] = time.perf_counter() - t
         job = _TileJob(store, settings, encoding, folder)
-        job.run(progress.sub(0.5, 0.95))
-        if job.ground_points == 0:
-            raise InputError(f"no ground point of {', '.join(summary['files'])} falls on the "
-                             "output grid; check the extent or reference and the ground "
-                             "settings")
-        t = time.perf_counter()
-        job.write(output, progress.sub(0.95, 1.0))
-        summary["timings"]["write"] = time.perf_counter() - t
+        with RasterWriter(output, grid, bands=2, dtype=encoding.dtype, nodata=encoding.nodata,
+                          band_names=BAND_NAMES) as writer:
+            tag_max_filter(writer.ds, settings.max_filter)
+            job.run(writer, progress.sub(0.5, 0.95))
+            if job.ground_points == 0:
+                raise InputError(f"no ground point of {', '.join(summary['files'])} falls "
+                                 "on the output grid; check the extent or reference and the "
+                                 "ground settings")
+            if encoding.stretched:
+                job.write_stretched(writer, progress.sub(0.95, 1.0))
     summary.update(job.summary())
     summary["timings"].update(job.timings)
     if encoding.normalize != "none":
@@ -205,25 +208,32 @@ class _TileJob:
         self.encoding, self.folder = encoding, folder
         self.tiles = sorted(store.counts)
         self.ground_points = self.data_cells = self.filled_cells = 0
-        self.timings = {"ground": 0.0, "binning": 0.0, "fill": 0.0}   # summed over threads
+        # summed over threads, but writing, which runs on the calling thread
+        self.timings = {"ground": 0.0, "binning": 0.0, "fill": 0.0, "write": 0.0}
         self.observing = threading.Lock()
 
-    def run(self, progress):
-        """Pass 2: every tile's core raster, kept on disk (and observed, for a stretch)."""
+    def run(self, writer, progress):
+        """Pass 2: every tile's core raster, written to `writer` as it comes (kept on disk,
+        for a stretch)."""
         progress.step(0.0)
         shared = _Binned(progress, sum(self.store.counts.values()))
         # more threads cost memory (a tile each) and gain little on two cores
-        for result in threads.in_order(lambda t: self._tile(t, shared), self.tiles,
-                                       threads.THREADS, "semreg-tile"):
+        for tile, values, counts, result in threads.in_order(
+                lambda t: self._tile(t, shared), self.tiles, threads.THREADS, "semreg-tile"):
             self._count(result)
+            t = time.perf_counter()
+            if self.encoding.stretched:
+                np.save(self._path(tile, "values"), values)
+                np.save(self._path(tile, "counts"), counts)
+            else:
+                self._write(writer, tile, values, counts)
+            self.timings["write"] += time.perf_counter() - t
 
     def _tile(self, tile, progress):
-        """A tile's core raster saved to disk; its counts and timings."""
+        """A tile's core raster, its counts and timings; its points are no longer needed."""
         values, cell_counts, result = self._raster(tile, progress)
-        np.save(self._path(tile, "values"), values)
-        np.save(self._path(tile, "counts"), cell_counts)
         self.store.remove(tile)
-        return result
+        return tile, values, cell_counts, result
 
     def _count(self, result):
         for key in ("ground_points", "data_cells", "filled_cells"):
@@ -231,18 +241,20 @@ class _TileJob:
         for key, seconds in result["timings"].items():
             self.timings[key] += seconds
 
-    def write(self, output, progress):
-        """Pass 3: the GeoTIFF, tile by tile (GDAL fills the tiles without points)."""
-        enc = self.encoding
-        with RasterWriter(output, self.layout.grid, bands=2, dtype=enc.dtype,
-                          nodata=enc.nodata, band_names=BAND_NAMES) as writer:
-            tag_max_filter(writer.ds, self.settings.max_filter)
-            for k, tile in enumerate(self.tiles):
-                col0, row0, _, _ = self.layout.core(tile)
-                values = np.load(self._path(tile, "values"))
-                counts = np.load(self._path(tile, "counts"))
-                writer.write(np.stack(enc.encode(values, counts)), col0, row0)
-                progress.step((k + 1) / len(self.tiles))
+    def write_stretched(self, writer, progress):
+        """Pass 3, for a stretch: the tiles kept on disk, now that all are observed (GDAL
+        fills the tiles without points)."""
+        t = time.perf_counter()
+        for k, tile in enumerate(self.tiles):
+            self._write(writer, tile, np.load(self._path(tile, "values")),
+                        np.load(self._path(tile, "counts")))
+            progress.step((k + 1) / len(self.tiles))
+        self.timings["write"] += time.perf_counter() - t
+
+    def _write(self, writer, tile, values, counts):
+        col0, row0, _, _ = self.layout.core(tile)
+        writer.write(np.stack(self.encoding.encode(values, counts)), col0, row0)
+        writer.ds.FlushCache()   # the tile's blocks compressed now, while others still run
 
     def summary(self):
         grid = self.layout.grid
@@ -293,9 +305,10 @@ class _TileJob:
             progress.advance(len(rec))
             t = time.perf_counter()
             x, y = rec["x"].astype(np.float64), rec["y"].astype(np.float64)
+            intensity = rec["intensity"]
             if cloth is not None:
                 keep = np.flatnonzero(cloth.is_ground(x, y, rec["z"]))
-                x, y, rec = x[keep], y[keep], rec[keep]
+                x, y, intensity = x[keep], y[keep], intensity[keep]
             timings["ground"] += time.perf_counter() - t
             t = time.perf_counter()
             # float32 storage puts a point lying exactly on a cell edge (LAS coordinates are
@@ -304,7 +317,7 @@ class _TileJob:
             row = np.floor(y / g.dy + EDGE).astype(np.int64) + h
             inside = np.flatnonzero((col >= 0) & (col < shape[1]) & (row >= 0)
                                     & (row < shape[0]))
-            acc.add(row[inside] * shape[1] + col[inside], rec["intensity"][inside])
+            acc.add(row[inside] * shape[1] + col[inside], intensity[inside])
             timings["binning"] += time.perf_counter() - t
         return acc.result()
 

@@ -112,20 +112,21 @@ class TileStore:
     def _append(self, tile, x, y, z, intensity, index):
         ox, oy = self.layout.origin(tile)
         rec = np.empty(len(index), RECORD)
+        if len(index) == len(x):   # every point of the chunk (indices are unique): no gather
+            index = slice(None)
         rec["x"] = x[index] - ox
         rec["y"] = oy - y[index]   # rows run south, like the grid's
         rec["z"] = z[index]
         rec["intensity"] = intensity[index]
         with open(self._path(tile), "ab") as f:
             rec.tofile(f)
-        self.counts[tile] = self.counts.get(tile, 0) + len(index)
+        self.counts[tile] = self.counts.get(tile, 0) + len(rec)
 
     def read(self, tile, chunk_size):
         """Yield a tile's points as RECORD arrays of at most `chunk_size`."""
-        data = np.memmap(self._path(tile), RECORD, mode="r")
-        for start in range(0, len(data), chunk_size):
-            yield np.array(data[start:start + chunk_size])
-        del data
+        with open(self._path(tile), "rb") as f:
+            while len(rec := np.fromfile(f, RECORD, count=chunk_size)):
+                yield rec
 
     def remove(self, tile):
         os.remove(self._path(tile))

@@ -491,9 +491,12 @@ def test_output_may_not_overwrite_an_input(block):
         rasterize_pointcloud([block], block, cell_size=0.1)
 
 
-@pytest.mark.parametrize("stop_at, writing", [(20.0, False), (70.0, False), (96.0, True)],
-                         ids=["reading", "tiles", "writing"])
-def test_cancel_leaves_no_output_and_no_temporary_files(block, tmp_path, stop_at, writing):
+# tiles go into the GeoTIFF as they are done; a stretch writes them after all tiles
+@pytest.mark.parametrize("stop_at, normalize, writing",
+                         [(20.0, "none", False), (70.0, "none", True), (96.0, "uint8", True)],
+                         ids=["reading", "tiles", "writing a stretch"])
+def test_cancel_leaves_no_output_and_no_temporary_files(block, tmp_path, stop_at, normalize,
+                                                        writing):
     seen = []
     progress = Progress(report=seen.append, is_cancelled=lambda: bool(seen)
                         and seen[-1] >= stop_at)
@@ -501,7 +504,8 @@ def test_cancel_leaves_no_output_and_no_temporary_files(block, tmp_path, stop_at
     work.mkdir()
     with pytest.raises(Cancelled):
         rasterize_pointcloud([block], out_dir / "out.tif", cell_size=0.1, tile_cells=64,
-                             chunk_size=20_000, temp_dir=str(work), progress=progress)
+                             chunk_size=20_000, temp_dir=str(work), normalize=normalize,
+                             progress=progress)
     assert out_dir.exists() == writing        # the GeoTIFF had been started, then removed
     assert not out_dir.exists() or os.listdir(out_dir) == []
     assert os.listdir(work) == []
