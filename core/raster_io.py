@@ -16,8 +16,10 @@ from .errors import CrsError, InputError
 
 gdal.UseExceptions()
 
+# DEFLATE at its fastest level: a third of the default level's time for 14 % more bytes (the
+# 52 M-point drive's intensity raster: 2.0 -> 0.7 s, 21 -> 24 MB)
 GTIFF_OPTIONS = ["TILED=YES", "BLOCKXSIZE=512", "BLOCKYSIZE=512", "COMPRESS=DEFLATE",
-                 "PREDICTOR=2", "BIGTIFF=IF_SAFER", "NUM_THREADS=2"]
+                 "PREDICTOR=2", "ZLEVEL=1", "BIGTIFF=IF_SAFER", "NUM_THREADS=2"]
 
 
 @dataclass(frozen=True)
