@@ -74,7 +74,7 @@ class Encoding:
     def encode(self, values, counts):
         """(intensity band, count band) ready to write."""
         empty = ~np.isfinite(values)
-        if self.normalize == "none":
+        if not self.stretched:
             return np.where(empty, FLOAT_NODATA, values).astype(np.float32), \
                 counts.astype(np.float32)
         top = np.iinfo(self.dtype).max

@@ -108,7 +108,7 @@ def rasterize_pointcloud(paths, output, *, reference=None, cell_size=None, exten
                 job.write_stretched(writer, progress.sub(0.95, 1.0))
     summary.update(job.summary())
     summary["timings"].update(job.timings)
-    if encoding.normalize != "none":
+    if encoding.stretched:
         summary["stretch"] = encoding.limits
     summary["timings"]["total"] = time.perf_counter() - t_start
     progress.set(1.0)

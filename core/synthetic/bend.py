@@ -99,13 +99,18 @@ def _turns(length, seed, every):
         if abs(heading + change) > limit:   # turn back instead: the road keeps its course
             change, sign = -change, -sign
         radius = rng.uniform(*RADIUS)
-        # the least radius of a smooth turn of half width w is 4w / (π |change|)
-        half = min(math.pi * abs(change) * radius / 4, 0.45 * spacing)
+        half = min(math.pi * abs(change) * radius / 4, 0.45 * spacing)   # see least_radius
         centre = spacing * (k + 1) + rng.uniform(-0.1, 0.1) * spacing
         turns.append((centre, change, half))
         heading += change
         sign = -sign if rng.random() < 0.7 else sign
     return turns
+
+
+def least_radius(change, half):
+    """The least radius (m) of a smooth turn by `change` radians over ±`half` metres: its
+    curvature peaks at π |change| / (4 half) in the turn's middle."""
+    return 4 * half / (math.pi * abs(change))
 
 
 def _heading(s, turns):

@@ -31,7 +31,7 @@ from ..corridor.correction import Corridor, write_corridor_json
 from ..progress import NO_PROGRESS
 from ..raster_io import Grid, RasterWriter, crs_wkt as to_wkt
 from ..transform import Affine
-from .bend import Bend, resample
+from .bend import Bend, least_radius, resample
 from .drift import Drift
 from .layout import make_layout
 from .lidar import simulate_drive
@@ -86,7 +86,7 @@ def generate_corridor(folder, params=None, progress=NO_PROGRESS):
     truth = _truth(drift, drive["duration_s"], params.crs)
     write_corridor_json(paths["truth"], truth)
     write_json(paths["scene"], {"params": asdict(params), "drive": drive, "turns": [
-        {"at_m": c, "degrees": math.degrees(a), "least_radius_m": 4 * w / (math.pi * abs(a))}
+        {"at_m": c, "degrees": math.degrees(a), "least_radius_m": least_radius(a, w)}
         for c, a, w in bend.turns],
                                 "error_m": _error_summary(drift, drive["duration_s"])},
                default=float)

@@ -9,10 +9,9 @@ p' = c(t) + R(θ(t))·(p − c(t)) + s(t), with c(t) the vehicle's true position
 import math
 
 import numpy as np
-import shapely
 
 from ..transform import Affine
-from .lidar import SPEED
+from .lidar import SPEED, Track
 
 
 class Drift:
@@ -21,12 +20,9 @@ class Drift:
     def __init__(self, trajectory, seed, error_max=1.2, heading_max_deg=0.05,
                  outage=(0.6, 150.0, 0.3)):
         rng = np.random.default_rng([seed, 15])
-        self.trajectory = trajectory
-        # the track's vertices by distance driven: a winding track has thousands of them,
-        # which shapely's interpolation would walk for every point
-        xy = shapely.get_coordinates(trajectory)
-        self._along = np.concatenate([[0.0], np.cumsum(np.hypot(*np.diff(xy, axis=0).T))])
-        self._xy = xy
+        # the simulator's own track: a winding trajectory has thousands of vertices, which
+        # shapely's interpolation would walk for every point
+        self.track = Track(trajectory)
         heading = rng.uniform(0, 2 * math.pi)
         self.mean = 0.6 * error_max * np.array([math.cos(heading), math.sin(heading)])
         # two waves per axis, long against a segment, so the drift is smooth along the drive
@@ -55,9 +51,8 @@ class Drift:
 
     def vehicle(self, t):
         """The vehicle's true position (n, 2) at GPS times t."""
-        d = SPEED * np.asarray(t, float)
-        return np.column_stack([np.interp(d, self._along, self._xy[:, 0]),
-                                np.interp(d, self._along, self._xy[:, 1])])
+        d = np.clip(SPEED * np.asarray(t, float), 0.0, self.track.length)
+        return self.track.at(d)[0]
 
     def error(self, x, y, t):
         """Point-cloud coordinates of true points (x, y) scanned at times t."""

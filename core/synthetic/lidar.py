@@ -110,7 +110,7 @@ def simulate_drive(layout, path, misalignment, crs_wkt="", density=4000.0, seed=
     """
     _check(layout, path, density, chunk_seconds)
     # a second pass (layout.passes) shares the density, so the cloud costs what one pass did
-    tracks = [_Track(line) for line in [layout.trajectory] + list(layout.passes)]
+    tracks = [Track(line) for line in [layout.trajectory] + list(layout.passes)]
     scanner = Scanner.for_density(density / len(tracks))
     track = tracks[0]
     world = _World(layout, seed)
@@ -183,7 +183,7 @@ def _runs(starts, counts):
 
 # --- the drive -----------------------------------------------------------------------------
 
-class _Track:
+class Track:
     """Position and direction at distance s along the trajectory polyline."""
 
     def __init__(self, line):
