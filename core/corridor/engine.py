@@ -7,10 +7,10 @@ is per finished segment; a cancel stops waiting and cancels what has not run.
 """
 import multiprocessing
 import os
-import sys
 import time
 import traceback
 
+from .. import processes
 from ..errors import Cancelled, InputError
 from ..progress import NO_PROGRESS
 
@@ -78,13 +78,14 @@ def _dask(fn, specs, workers, scheduler, progress, on_result):
     from distributed import Client, LocalCluster
 
     cluster = None
-    multiprocessing.set_executable(worker_python())
+    multiprocessing.set_executable(processes.worker_python())
     if scheduler:
         client = Client(scheduler, timeout="20s")
     else:
         n = workers or min(os.cpu_count() or 1, max(1, len(specs)))
-        cluster = LocalCluster(n_workers=n, threads_per_worker=1, processes=True,
-                               dashboard_address=None, silence_logs=40)
+        with processes.main_unseen():
+            cluster = LocalCluster(n_workers=n, threads_per_worker=1, processes=True,
+                                   dashboard_address=None, silence_logs=40)
         client = Client(cluster)
         client.run(_one_thread)
     try:
@@ -106,18 +107,6 @@ def _one_thread():
 
     cv2.setNumThreads(1)
     threads.THREADS = 1
-
-
-def worker_python():
-    """The Python to start worker processes with: this process's own. Inside QGIS (an
-    embedded interpreter) sys.executable can name another Python found on PATH, whose
-    standard library does not match the one running here."""
-    exe = sys.executable
-    base = os.path.realpath(sys.base_exec_prefix)
-    if exe and os.path.realpath(exe).startswith(base + os.sep):
-        return exe
-    major, minor = sys.version_info[:2]
-    return os.path.join(sys.exec_prefix, "bin", f"python{major}.{minor}")
 
 
 def _gather(client, fn, specs, progress, on_result):

@@ -7,10 +7,14 @@ beside it: on the 1 km bench drive 0.1–0.3° and 0.1–0.3 %, 15 cm off at 30 
 down a side street. So each knot here is rigid, a heading error and a shift of the track's
 point at the knot's time, a–f linear between knots as the contract has it, and all knots are
 fitted together by least squares to the window pairs of every trusted segment (each window at
-its own time, where the track passes nearest), weighted by each window's information, with a
-prior on how far a knot bends away from the line through its neighbours, and Huber weights
-for windows far off the others (estimate.huber_weights). Knots between trusted ones that
-have no windows of their own follow their neighbours through that prior.
+its own time, where the track passes nearest, turned about the track there), weighted by each
+window's information, with priors on how far a knot bends away from the line through its
+neighbours and on the heading's size, and Huber weights for windows far off the others
+(estimate.huber_weights). Knots between trusted ones that have no windows of their own
+follow their neighbours through those priors.
+
+A heading error moves a point along the track by its distance across it, so paint within a
+few metres of the track hardly fixes it: 30 m down a side street it is what is left.
 """
 import numpy as np
 from scipy import sparse
@@ -21,10 +25,15 @@ from ..estimate import ROBUST_ROUNDS, huber_weights
 
 # how far a knot may leave the line through its two neighbours (knots a segment apart): the
 # drift's waves and outage ramps bend the shift by up to a few centimetres per 40 m, the
-# heading drifts far slower. On the windows of a 1 km bench drive's segments: these 1.1 cm
-# RMS, 5.1 cm max; 0.01–0.05 m with 0.002–0.01° 1.0–1.6 cm, 5.1–6.0 cm
+# heading drifts far slower. On the windows of the 1 km winding bench drive's segments: these
+# 1.4 cm RMS, 4.9 cm max; 0.05–0.5 m change nothing, 0.0025° 4.9 cm and 0.01° 7.1 cm (without
+# HEADING_SIGMA)
 SHIFT_BEND = 0.02            # m
 HEADING_BEND = 0.005         # degrees
+# the heading error of a mobile mapping system's inertial unit (its spec in GNSS outages:
+# 0.02–0.1°). Without it the 500 m bench drive's heading drifted to 0.16° off, 7.9 cm at its
+# worst point; with it 0.07° and 5.5 cm (1 km: 4.6 -> 4.9 cm)
+HEADING_SIGMA = 0.05         # degrees
 MIN_WINDOWS = 6
 FIRST_SCALE = 0.01
 SCALE_FLOOR = 1e-3           # m: windows never count as better than this
@@ -41,16 +50,20 @@ def adjust(at, windows, track):
     if len(src) < MIN_WINDOWS:
         raise RefusedError(f"the trusted segments hold {len(src)} paint windows between them "
                            f"(at least {MIN_WINDOWS} are needed to fit the correction)")
-    centres = np.column_stack([np.interp(at, track[:, 0], track[:, k]) for k in (1, 2)])
+    centres = _track_points(track, at)
     blend = _Blend(at, t)
+    # each window turns about the vehicle's place at its own time, as the heading error does
+    # (about the knots' places, the heading would also bend the shift between knots: the fit
+    # took a shift's curvature for heading, 0.04° off on windows made exact from the truth)
+    pivots = _track_points(track, np.clip(t, at[0], at[-1]))
     state = np.zeros((len(at), 3))              # heading (radians), shift x, shift y
     # the first round is plain least squares with windows taken as good to a centimetre;
     # then each window counts by its misfit against the others' scatter
     weight, scale = np.ones(len(src)), FIRST_SCALE
     whiten = _whitening(info)
-    prior = _bend_prior(at)
+    prior = sparse.vstack([_bend_prior(at), _heading_prior(len(at))]).tocsr()
     for k in range(ROBUST_ROUNDS):
-        residual, jac = _linearised(state, centres, blend, src, dst)
+        residual, jac = _linearised(state, pivots, blend, src, dst)
         r = (whiten @ residual.ravel()).reshape(-1, 2)
         if k:
             weight, scale = huber_weights(np.hypot(r[:, 0], r[:, 1]), SCALE_FLOOR)
@@ -71,9 +84,16 @@ class _Blend:
         return [(self.i, 1.0 - self.w), (self.i + 1, self.w)]
 
 
-def _linearised(state, centres, blend, src, dst):
+def _track_points(track, at):
+    return np.column_stack([np.interp(at, track[:, 0], track[:, k]) for k in (1, 2)])
+
+
+def _linearised(state, pivots, blend, src, dst):
     """dst − the correction of src under `state`, and its sparse Jacobian (2m × 3n) in
-    state's unknowns: the corrected point is Σ w·(R(θ)(p − c) + c + shift) over its knots."""
+    state's unknowns: the corrected point is Σ w·(R(θ)(p − c) + c + shift) over its knots,
+    c the track's point at the window's time. The knots' a–f turn about their own track
+    points instead; for headings that change as slowly as the prior lets them, the two
+    differ by under a millimetre."""
     n, m = len(state), len(src)
     predicted = np.zeros((m, 2))
     rows, cols, vals = [], [], []
@@ -81,9 +101,9 @@ def _linearised(state, centres, blend, src, dst):
     for k, w in blend.pairs():
         th = state[k, 0]
         cos, sin = np.cos(th), np.sin(th)
-        d = src - centres[k]
+        d = src - pivots
         turned = np.column_stack([cos * d[:, 0] - sin * d[:, 1], sin * d[:, 0] + cos * d[:, 1]])
-        predicted += w[:, None] * (turned + centres[k] + state[k, 1:])
+        predicted += w[:, None] * (turned + pivots + state[k, 1:])
         # ∂/∂θ of R(θ)d is R(θ + 90°)d = (−turned_y, turned_x)
         for row, (dth, axis) in enumerate(((-turned[:, 1], 1), (turned[:, 0], 2))):
             rows += [2 * obs + row] * 2
@@ -92,6 +112,16 @@ def _linearised(state, centres, blend, src, dst):
     jac = sparse.csr_matrix((np.concatenate(vals), (np.concatenate(rows), np.concatenate(cols))),
                             shape=(2 * m, 3 * n))
     return dst - predicted, jac
+
+
+def _heading_prior(n):
+    """Rows θ_k / HEADING_SIGMA: the heading error is small, and where the windows hardly
+    fix it (paint within a few metres of the track) it stays small instead of drifting
+    along a line the bend prior does not see."""
+    if not HEADING_SIGMA:
+        return sparse.csr_matrix((0, 3 * n))
+    return sparse.csr_matrix((np.full(n, 1.0 / np.radians(HEADING_SIGMA)),
+                              (np.arange(n), 3 * np.arange(n))), shape=(n, 3 * n))
 
 
 def _bend_prior(span):

@@ -1,7 +1,7 @@
 """Last touches on the raster: the maximum filter, and the output encoding (float32 as
 measured, or a percentile stretch to 8 or 16 bit for the segmentation models)."""
+import cv2
 import numpy as np
-from scipy import ndimage
 
 from ..errors import InputError
 
@@ -19,9 +19,11 @@ def max_filter(values, size):
     if size <= 1:
         return values
     has = np.isfinite(values)
-    out = ndimage.maximum_filter(np.where(has, values, -np.inf), size=size, mode="nearest")
+    # OpenCV's rectangle dilation: scipy's maximum_filter, many times faster
+    out = cv2.dilate(np.where(has, values, -np.inf).astype(np.float32),
+                     np.ones((size, size), np.uint8), borderType=cv2.BORDER_REPLICATE)
     out[~has] = np.nan
-    return out.astype(np.float32)
+    return out
 
 
 def tag_max_filter(ds, size):

@@ -103,30 +103,65 @@ def resolve_crs(infos, override=None):
 
 def read_points(path, chunk_size, need_ground_class=False):
     """Yield the points of one file in chunks; validate the file as it streams."""
-    max_intensity, min_intensity, ground = 0, None, 0
+    tally = Tally()
+    yield from stream_points(path, chunk_size, tally)
+    tally.check(path, need_ground_class)
+
+
+@dataclass
+class Tally:
+    """What the checks on a file's points count while it streams (in one or many parts)."""
+    max_intensity: int = 0
+    min_intensity: int = None
+    ground: int = 0
+
+    def add(self, points):
+        if len(points):
+            self.merge(Tally(int(points.intensity.max()), int(points.intensity.min()),
+                             int(np.count_nonzero(points.classification == GROUND_CLASS))))
+
+    def merge(self, other):
+        self.max_intensity = max(self.max_intensity, other.max_intensity)
+        if other.min_intensity is not None:
+            self.min_intensity = other.min_intensity if self.min_intensity is None else \
+                min(self.min_intensity, other.min_intensity)
+        self.ground += other.ground
+
+    def check(self, path, need_ground_class=False):
+        """Refuse a file whose points cannot be rasterized, once all of them are counted."""
+        if self.max_intensity == 0:
+            raise _no_intensity(path)
+        if self.min_intensity == self.max_intensity:
+            raise InputError(f"point cloud {path} has one intensity value "
+                             f"({self.max_intensity}) for every point: no road marking can "
+                             "show in it; export it with the sensor's intensity, or register "
+                             "with control points picked by hand")
+        if need_ground_class and self.ground == 0:
+            raise InputError(f"point cloud {path} has no ground-classified points (class 2); "
+                             "classify it first or use ground='csf'")
+
+
+def stream_points(path, chunk_size, tally, start=0, count=None, laz_backend=None):
+    """Yield points start .. start + count (default: to the end) of one file in chunks,
+    counting them into `tally`; a LAZ file seeks to `start` through its chunk table."""
     try:
-        with laspy.open(path, decompression_selection=RASTER_LAYERS) as reader:
-            for chunk in reader.chunk_iterator(chunk_size):
+        with laspy.open(path, decompression_selection=RASTER_LAYERS,
+                        laz_backend=laz_backend) as reader:
+            left = reader.header.point_count - start if count is None else count
+            if start:
+                reader.seek(start)
+            while left > 0:
+                chunk = reader.read_points(min(chunk_size, left))
+                if not len(chunk):
+                    break
+                left -= len(chunk)
                 points = Points(np.asarray(chunk.x), np.asarray(chunk.y), np.asarray(chunk.z),
                                 np.asarray(chunk.intensity), np.asarray(chunk.classification),
                                 np.asarray(chunk.withheld, dtype=bool))
-                if len(points):
-                    max_intensity = max(max_intensity, int(points.intensity.max()))
-                    low = int(points.intensity.min())
-                    min_intensity = low if min_intensity is None else min(min_intensity, low)
-                    ground += int(np.count_nonzero(points.classification == GROUND_CLASS))
+                tally.add(points)
                 yield points
     except READ_ERRORS as exc:
         raise _unreadable(path, exc) from None
-    if max_intensity == 0:
-        raise _no_intensity(path)
-    if min_intensity == max_intensity:
-        raise InputError(f"point cloud {path} has one intensity value ({max_intensity}) for "
-                         "every point: no road marking can show in it; export it with the "
-                         "sensor's intensity, or register with control points picked by hand")
-    if need_ground_class and ground == 0:
-        raise InputError(f"point cloud {path} has no ground-classified points (class 2); "
-                         "classify it first or use ground='csf'")
 
 
 def _unreadable(path, exc):

@@ -48,6 +48,11 @@ class Reprojection:
         self.identity = equivalent(source_wkt, target_wkt, bounds, SAME)
         self._to_target = None if self.identity else _transformation(source_wkt, target_wkt)
 
+    def __reduce__(self):
+        # OSR's transformation does not pickle: a reading process (core/rasterize/reading.py)
+        # makes its own
+        return Reprojection, (self.source_wkt, self.target_wkt, self.source_bounds)
+
     def xy(self, x, y):
         """(x, y) arrays in the target CRS."""
         if self.identity:

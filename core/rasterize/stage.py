@@ -2,7 +2,8 @@
 reference raster when one is given).
 
 A run makes three passes, each with bounded memory:
-1. read every file in chunks, drop unusable points, spill the rest into per-tile files;
+1. read every file in chunks, drop unusable points, spill the rest into per-tile files
+   (in parts, on worker processes beside this one: core/rasterize/reading.py);
 2. per tile (core + halo): ground filter, binning, TIN fill of narrow gaps, max filter.
    Tiles are independent, so they run on a thread per core (OpenCV's triangulation and
    numpy's array loops release the GIL: 10 M points took 10.2–11.1 s on one thread,
@@ -31,8 +32,9 @@ from .enhance import Encoding, max_filter as apply_max_filter, tag_max_filter
 from .extent import data_bounds, output_grid
 from .fill import tin_fill
 from .grid_accumulate import STATISTICS, accumulator
-from .ground import METHODS, CsfTile, csf_params as make_csf_params, is_ground_class, usable
-from .lasio import read_points, resolve_crs, scan
+from .ground import METHODS, CsfTile, csf_params as make_csf_params
+from .lasio import resolve_crs, scan
+from .reading import moved_bounds, spill
 from .reproject import Reprojection
 from .tiles import TileLayout, TileStore
 
@@ -68,7 +70,8 @@ def rasterize_pointcloud(paths, output, *, reference=None, cell_size=None, exten
         they take ~14 bytes per point).
     Returns a summary dict: points_read, points_used (after noise / class filters),
     ground_points, cells, cells_with_data, filled_cells, nodata_cells, tiles, files,
-    files_skipped (outside the grid), grid, stretch (normalize only) and timings (s).
+    files_skipped (outside the grid), reading_processes (this one and its workers), grid,
+    stretch (normalize only) and timings (s).
     """
     t_start = time.perf_counter()
     settings = _settings(ground, csf_params, statistic, max_gap, gap_unit, max_filter,
@@ -78,7 +81,7 @@ def rasterize_pointcloud(paths, output, *, reference=None, cell_size=None, exten
     check_not_input(output, [i.path for i in infos] + [reference])
     points_crs = resolve_crs(infos, crs)
     moving = _into_reference(infos, points_crs, reference) if reproject else None
-    grid = output_grid(_bounds(data_bounds(infos), moving),
+    grid = output_grid(moved_bounds(data_bounds(infos), moving),
                        moving.target_wkt if moving else points_crs, reference, cell_size, extent)
     settings = dataclasses.replace(settings, gap=_gap_cells(max_gap, gap_unit, grid))
     # a tile's raster halo: the gap closing looks max_gap cells out, the TIN corners of a
@@ -93,7 +96,8 @@ def rasterize_pointcloud(paths, output, *, reference=None, cell_size=None, exten
     with tempfile.TemporaryDirectory(prefix="semreg-rasterize-", dir=temp_dir) as folder:
         store = TileStore(layout, folder)
         t = time.perf_counter()
-        summary.update(_spill(infos, store, settings, moving, progress.sub(0.0, 0.5)))
+        summary.update(spill(infos, store, settings.ground == "classification",
+                             settings.chunk_size, moving, progress.sub(0.0, 0.5)))
         summary["timings"]["read"] = time.perf_counter() - t
         job = _TileJob(store, settings, encoding, folder)
         with RasterWriter(output, grid, bands=2, dtype=encoding.dtype, nodata=encoding.nodata,
@@ -160,44 +164,6 @@ def _into_reference(infos, points_crs, reference):
         return None
     moving = Reprojection(points_crs, ref_crs, data_bounds(infos))
     return None if moving.identity else moving
-
-
-def _bounds(bounds, moving):
-    return moving.bounds(bounds) if moving else bounds
-
-
-def _spill(infos, store, settings, moving, progress):
-    """Pass 1: read the files that reach the grid, keep the usable points (moved into the
-    grid's CRS when `moving`), tile them."""
-    reach = _expanded(store.layout.grid.bounds, store.layout.reach)
-    wanted = [i for i in infos if _touches(_bounds(i.bounds, moving), reach)]
-    by_class = settings.ground == "classification"
-    total = sum(i.point_count for i in wanted)
-    read = kept = 0
-    progress.step(0.0)
-    for info in wanted:
-        for points in read_points(info.path, settings.chunk_size, need_ground_class=by_class):
-            keep = usable(points)
-            if by_class:
-                keep &= is_ground_class(points)
-            x, y = moving.xy(points.x, points.y) if moving else (points.x, points.y)
-            fields = (x, y, points.z, points.intensity)
-            if not keep.all():      # copy only when a point goes
-                fields = [f[keep] for f in fields]
-            store.add(*fields)
-            read += len(points)
-            kept += len(fields[0])
-            progress.step(read / total)
-    return {"points_read": read, "points_used": kept,
-            "files_skipped": [i.path for i in infos if i not in wanted]}
-
-
-def _expanded(bounds, d):
-    return (bounds[0] - d, bounds[1] - d, bounds[2] + d, bounds[3] + d)
-
-
-def _touches(a, b):
-    return a[0] <= b[2] and b[0] <= a[2] and a[1] <= b[3] and b[1] <= a[3]
 
 
 class _TileJob:

@@ -87,11 +87,20 @@ class TileLayout:
 
 
 class TileStore:
-    """Points spilled to one append-only file per tile, under a temporary folder."""
+    """Points spilled to append-only files per tile, under a temporary folder: one per tile
+    and `part` (each reading job writes its own, so jobs in other processes share no file),
+    read back in the order the parts were merged."""
 
-    def __init__(self, layout, folder):
-        self.layout, self.folder = layout, folder
+    def __init__(self, layout, folder, part=0):
+        self.layout, self.folder, self.part = layout, folder, part
         self.counts = {}
+        self.parts = {}          # tile → the parts holding its points
+
+    def merge(self, other):
+        """Take in the tiles another store (a reading job's, same folder) wrote."""
+        for tile, n in other.counts.items():
+            self.counts[tile] = self.counts.get(tile, 0) + n
+            self.parts.setdefault(tile, []).extend(other.parts[tile])
 
     def add(self, x, y, z, intensity):
         """Append points (map coordinates) to the tiles they belong to."""
@@ -118,18 +127,22 @@ class TileStore:
         rec["y"] = oy - y[index]   # rows run south, like the grid's
         rec["z"] = z[index]
         rec["intensity"] = intensity[index]
-        with open(self._path(tile), "ab") as f:
+        with open(self._path(tile, self.part), "ab") as f:
             rec.tofile(f)
-        self.counts[tile] = self.counts.get(tile, 0) + len(rec)
+        if tile not in self.counts:
+            self.counts[tile], self.parts[tile] = 0, [self.part]
+        self.counts[tile] += len(rec)
 
     def read(self, tile, chunk_size):
         """Yield a tile's points as RECORD arrays of at most `chunk_size`."""
-        with open(self._path(tile), "rb") as f:
-            while len(rec := np.fromfile(f, RECORD, count=chunk_size)):
-                yield rec
+        for part in self.parts[tile]:
+            with open(self._path(tile, part), "rb") as f:
+                while len(rec := np.fromfile(f, RECORD, count=chunk_size)):
+                    yield rec
 
     def remove(self, tile):
-        os.remove(self._path(tile))
+        for part in self.parts[tile]:
+            os.remove(self._path(tile, part))
 
-    def _path(self, tile):
-        return os.path.join(self.folder, f"tile_{tile}.bin")
+    def _path(self, tile, part):
+        return os.path.join(self.folder, f"tile_{tile}.{part}.bin")

@@ -195,16 +195,18 @@ def test_refused_and_outlying_segments_are_bridged_and_flagged():
 
 
 def test_the_joint_fit_keeps_a_drifting_heading_rigid_beside_the_track():
-    """The truth: a shift that bends along the drive and a slowly turning heading, rigid at
-    each moment; windows within 4 m of the track, good to a centimetre. Each segment's own
-    affine (fitted as the chain's refinement fits one) turns by what its few metres across
-    the road cannot pin down; the knots fitted together on the same windows, rigid, stay
-    right 30 m from the track."""
+    """The truth: a shift that bends along the drive (sideways as fast as a GNSS outage's
+    ramp does) and a slowly turning heading, rigid at each moment; windows within 4 m of
+    the track, good to a centimetre. Each segment's own affine (fitted as the chain's
+    refinement fits one) turns by what its few metres across the road cannot pin down; the
+    knots fitted together on the same windows, rigid, stay right 30 m from the track. (A fit
+    that turned the windows about the knots' places rather than the vehicle's took the bend
+    for heading: 5.7 cm off there.)"""
     rng = np.random.default_rng(7)
 
     def truth(x, y, t):
         th = np.radians(0.05) * np.sin(t / 40.0)
-        sx, sy = 0.6 + 0.0005 * t ** 2, -0.3 + 0.02 * t
+        sx, sy = 0.6 + 0.0005 * t ** 2, -0.3 + 0.02 * t + 0.004 * t ** 2
         cx, cy = X0 + 10.0 * t, Y0 + 30.0
         dx, dy = x - cx, y - cy
         return (cx + np.cos(th) * dx - np.sin(th) * dy + sx,
@@ -229,7 +231,30 @@ def test_the_joint_fit_keeps_a_drifting_heading_rigid_beside_the_track():
     tx, ty = truth(x, y, t)
     err = {name: np.hypot(*(np.array(c.apply(x, y, t)) - (tx, ty))).max()
            for name, c in (("joint", joint), ("separate", separate))}
-    assert err["joint"] < 0.02 and err["separate"] > 2.5 * err["joint"]
+    assert err["joint"] < 0.03 and err["separate"] > 2.5 * err["joint"]
+
+
+def test_paint_beside_the_track_only_keeps_the_heading_small():
+    """Windows within 3 m of the track, good to a centimetre, on a drive whose heading is
+    right: so close to the track they hardly fix a heading, and over twelve segments the bend
+    prior alone would let it drift along a line (HEADING_SIGMA); 30 m beside the track the
+    correction stays within 1.2 cm."""
+    rng = np.random.default_rng(3)
+    track = [[t, X0 + 10.0 * t, Y0 + 30.0] for t in np.arange(0.0, 48.5, 0.5)]
+    results = []
+    for i in range(12):
+        t = rng.uniform(4.0 * i, 4.0 * i + 4, 60)
+        src = np.column_stack([X0 + 10.0 * t, Y0 + 30.0 + rng.uniform(-3, 3, 60)])
+        dst = src + [0.4, -0.2] + rng.normal(0, 0.01, (60, 2))
+        result = _result(i, 4.0 * i + 2, Affine.similarity(1.0, 0.0, 0.4, -0.2))
+        result["windows"] = {"src": src.tolist(), "dst": dst.tolist(),
+                             "information": np.broadcast_to(np.eye(2) / 2, (60, 2, 2)).tolist()}
+        results.append(result)
+    corridor = build_corridor(results, "EPSG:3826", "gps_time", None, track)
+    t = np.linspace(0.0, 48.0, 200)
+    x, y = X0 + 10.0 * t, np.full(200, Y0 + 60.0)
+    gx, gy = corridor.apply(x, y, t)
+    assert np.hypot(gx - x - 0.4, gy - y + 0.2).max() < 0.012      # 2.1 cm without it
 
 
 def test_no_trusted_segment_is_refused_with_the_reasons():

@@ -1,6 +1,9 @@
 """Stage 1, point cloud → ground intensity raster: ground filter, grid, statistics, TIN fill,
 encoding, tiling, errors, cancel, and the IGN Montpellier sample."""
 import os
+import subprocess
+import sys
+import textwrap
 
 import laspy
 import numpy as np
@@ -9,10 +12,11 @@ import pytest
 from osgeo import gdal, osr
 from scipy import ndimage
 
+from semantic_registration.core import threads
 from semantic_registration.core.errors import Cancelled, CrsError, InputError, OverlapError
 from semantic_registration.core.progress import Progress
 from semantic_registration.core.raster_io import crs_wkt, raster_grid, same_crs
-from semantic_registration.core.rasterize import rasterize_pointcloud
+from semantic_registration.core.rasterize import reading, rasterize_pointcloud
 from semantic_registration.core.rasterize.fill import gap_cells
 from semantic_registration.core.rasterize.ground import CsfParams, CsfTile
 from semantic_registration.core.rasterize.lasio import read_points
@@ -336,6 +340,68 @@ def test_several_files_mosaic_like_one(tmp_path):
     assert (np.abs(a[0] - b[0]) <= 1.0).mean() > 0.999
 
 
+def test_parts_read_on_a_worker_process_give_the_same_raster(block, tmp_path, monkeypatch):
+    """Parts that start inside a LAZ chunk, read here and on a worker process at once: every
+    point once, the same raster as one reader."""
+    one, parts = tmp_path / "one.tif", tmp_path / "parts.tif"
+    whole = rasterize_pointcloud([block], one, cell_size=0.1)
+    monkeypatch.setattr(reading, "PART_POINTS", 23_456)
+    split = rasterize_pointcloud([block], parts, cell_size=0.1)
+    assert whole["reading_processes"] == 1 and split["reading_processes"] == 2
+    assert split["points_read"] == whole["points_read"] == laspy.read(block).header.point_count
+    a, b = _read(one)[0], _read(parts)[0]
+    assert np.array_equal(a[1], b[1])
+    assert np.allclose(a[0], b[0], rtol=1e-6, atol=0)
+
+
+def test_parts_moved_into_the_references_crs_on_a_worker_match_one_reader(block, tmp_path,
+                                                                          monkeypatch):
+    """The worker builds its own PROJ transformation from the reprojection it is sent."""
+    cx, cy = pyproj.Transformer.from_crs(32631, 2154, always_xy=True).transform(X0 + 20, Y0)
+    ref = _reference(tmp_path / "lambert.tif", np.floor(cx) - 30, np.floor(cy) + 20, 0.1, 600,
+                     400, crs="EPSG:2154")
+    monkeypatch.setattr(threads, "THREADS", 1)          # one reader, here
+    alone = rasterize_pointcloud([block], tmp_path / "alone.tif", reference=ref, reproject=True)
+    monkeypatch.setattr(threads, "THREADS", 2)
+    monkeypatch.setattr(reading, "PART_POINTS", 20_000)
+    split = rasterize_pointcloud([block], tmp_path / "split.tif", reference=ref, reproject=True)
+    assert alone["reading_processes"] == 1 and split["reading_processes"] == 2
+    a, b = _read(tmp_path / "alone.tif")[0], _read(tmp_path / "split.tif")[0]
+    assert (a[1] > 0).sum() > 50_000 and np.array_equal(a[1], b[1])
+    assert np.allclose(a[0], b[0], rtol=1e-6, atol=0)
+
+
+def test_a_corrupt_part_on_a_worker_names_the_file_and_leaves_nothing(tmp_path, monkeypatch):
+    monkeypatch.setattr(reading, "PART_POINTS", 20_000)
+    kwargs, error, name = _case_truncated(str(tmp_path))
+    work, out = tmp_path / "work", tmp_path / "out"
+    work.mkdir()
+    with pytest.raises(error, match=name):
+        rasterize_pointcloud(kwargs["paths"], out / "out.tif", cell_size=0.1,
+                             temp_dir=str(work))
+    assert not out.exists() and os.listdir(work) == []
+
+
+def test_a_script_without_a_main_guard_runs_once(block, tmp_path):
+    """Worker processes start without importing the caller's script: one without an
+    `if __name__ == "__main__":` guard is not run again in each of them."""
+    log = tmp_path / "runs.txt"
+    script = tmp_path / "script.py"
+    script.write_text(textwrap.dedent(f"""
+        from semantic_registration.core.rasterize import reading, rasterize_pointcloud
+        with open({str(log)!r}, "a") as fh:
+            fh.write("run\\n")
+        reading.PART_POINTS = 20_000
+        summary = rasterize_pointcloud([{block!r}], {str(tmp_path / "out.tif")!r},
+                                       cell_size=0.1)
+        print(summary["reading_processes"])
+    """))
+    done = subprocess.run([sys.executable, str(script)], capture_output=True, text=True,
+                          timeout=120)
+    assert done.returncode == 0, done.stderr
+    assert done.stdout.split()[-1] == "2" and log.read_text() == "run\n"
+
+
 def test_files_off_the_reference_are_not_read(block, tmp_path):
     far = _write_las(tmp_path / "far.laz", np.array([X0 + 900.0, X0 + 901.0]),
                      np.array([Y0, Y0 + 1.0]), np.array([50.0, 50.0]),
@@ -492,11 +558,14 @@ def test_output_may_not_overwrite_an_input(block):
 
 
 # tiles go into the GeoTIFF as they are done; a stretch writes them after all tiles
-@pytest.mark.parametrize("stop_at, normalize, writing",
-                         [(20.0, "none", False), (70.0, "none", True), (96.0, "uint8", True)],
-                         ids=["reading", "tiles", "writing a stretch"])
-def test_cancel_leaves_no_output_and_no_temporary_files(block, tmp_path, stop_at, normalize,
-                                                        writing):
+@pytest.mark.parametrize("stop_at, normalize, writing, part",
+                         [(20.0, "none", False, None), (20.0, "none", False, 20_000),
+                          (70.0, "none", True, None), (96.0, "uint8", True, None)],
+                         ids=["reading", "reading parts", "tiles", "writing a stretch"])
+def test_cancel_leaves_no_output_and_no_temporary_files(block, tmp_path, monkeypatch, stop_at,
+                                                        normalize, writing, part):
+    if part:      # a worker process reads parts beside this one
+        monkeypatch.setattr(reading, "PART_POINTS", part)
     seen = []
     progress = Progress(report=seen.append, is_cancelled=lambda: bool(seen)
                         and seen[-1] >= stop_at)
