@@ -101,13 +101,6 @@ def resolve_crs(infos, override=None):
     return first.crs_wkt
 
 
-def read_points(path, chunk_size, need_ground_class=False):
-    """Yield the points of one file in chunks; validate the file as it streams."""
-    tally = Tally()
-    yield from stream_points(path, chunk_size, tally)
-    tally.check(path, need_ground_class)
-
-
 @dataclass
 class Tally:
     """What the checks on a file's points count while it streams (in one or many parts)."""

@@ -121,12 +121,12 @@ def read_part(part, reading, advance=None):
     tally, read, kept = Tally(), 0, 0
     backend = ONE_CORE if reading.one_core and ONE_CORE in laspy.LazBackend.detect_available() \
         else None
+    moving = reading.moving
     for points in stream_points(part.path, reading.chunk_size, tally, part.start, part.count,
                                 backend):
         keep = usable(points)
         if reading.by_class:
             keep &= is_ground_class(points)
-        moving = reading.moving
         x, y = moving.xy(points.x, points.y) if moving else (points.x, points.y)
         fields = (x, y, points.z, points.intensity)
         if not keep.all():      # copy only when a point goes

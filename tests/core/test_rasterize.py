@@ -19,7 +19,7 @@ from semantic_registration.core.raster_io import crs_wkt, raster_grid, same_crs
 from semantic_registration.core.rasterize import reading, rasterize_pointcloud
 from semantic_registration.core.rasterize.fill import gap_cells
 from semantic_registration.core.rasterize.ground import CsfParams, CsfTile
-from semantic_registration.core.rasterize.lasio import read_points
+from semantic_registration.core.rasterize.lasio import Tally, stream_points
 
 gdal.UseExceptions()
 X0, Y0 = 500000.0, 4000000.0        # EPSG:32631 coordinates of the synthetic block
@@ -426,7 +426,7 @@ def test_any_las_version_and_point_format(tmp_path, version, point_format, suffi
 
 
 def test_a_layered_laz_decodes_what_rasterizing_needs_as_a_full_read_does(tmp_path):
-    """LAS 1.4 LAZ: the layers read_points skips (GPS time, user data, scan angle, ...) leave
+    """LAS 1.4 LAZ: the layers stream_points skips (GPS time, user data, scan angle, ...) leave
     every field it yields as a full decode gives it, withheld flags and classes included."""
     rng = np.random.default_rng(3)
     x, y, z, inten, truth = _road_block()
@@ -440,7 +440,7 @@ def test_a_layered_laz_decodes_what_rasterizing_needs_as_a_full_read_does(tmp_pa
     path = str(tmp_path / "layered.laz")
     las.write(path)
     full = laspy.read(path)
-    got = list(read_points(path, 10_000))
+    got = list(stream_points(path, 10_000, Tally()))
     assert len(got) > 1
     for name in ("x", "y", "z", "intensity", "classification", "withheld"):
         assert np.array_equal(np.concatenate([getattr(p, name) for p in got]),
