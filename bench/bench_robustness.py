@@ -1,7 +1,7 @@
 """Robustness of the full run: right or refused, over randomized scenes.
 
     .venv/bin/python bench/bench_robustness.py [--scenes 40] [--first-seed 1000]
-        [--jobs 2] [--cache DIR] [--json FILE] [--plot FILE]
+        [--jobs 2] [--cache DIR] [--json FILE] [--plot FILE] [--segmentation learned]
 
 Each scene is drawn by the randomized generator (layout, marking standard, wear, surface,
 occluders, sensors; core/synthetic/scene.random_scene_params) from its seed, 40 × 40 m at
@@ -29,6 +29,7 @@ from concurrent.futures import ThreadPoolExecutor
 import laspy
 import numpy as np
 from register_call import command, register_params
+from semantic_registration.processing.alg_register import SEGMENTATION
 from semantic_registration.core.controlpoints import read_gpkg
 from semantic_registration.core.synthetic.scene import generate_scene, random_scene_params
 from semantic_registration.core.transform import Affine, read_transform_json
@@ -49,11 +50,11 @@ def scene(cache, seed):
     return folder
 
 
-def register(scene_folder, run_folder):
+def register(scene_folder, run_folder, segmentation):
     """(exit code, stderr's last line, seconds) of semreg:register on the scene."""
     t = time.perf_counter()
     params = {**register_params(scene_folder, run_folder), **PRIOR,
-              "WRITE_REGISTERED": "false"}
+              "WRITE_REGISTERED": "false", "SEGMENTATION": SEGMENTATION.index(segmentation)}
     done = subprocess.run(command("semreg:register", params), capture_output=True, text=True)
     why = [ln for ln in done.stderr.splitlines() if ln.strip()]
     return done.returncode, (why[-1] if why else ""), time.perf_counter() - t
@@ -100,10 +101,10 @@ def outcome(scene_folder, run_folder, code, why, seconds):
     return rec
 
 
-def run_one(cache, seed):
+def run_one(cache, seed, segmentation):
     folder = scene(cache, seed)
-    run = os.path.join(cache, f"run{seed}")
-    return outcome(folder, run, *register(folder, run))
+    run = os.path.join(cache, f"run{seed}_{segmentation}")
+    return outcome(folder, run, *register(folder, run, segmentation))
 
 
 def table(records, key, label):
@@ -166,6 +167,8 @@ def main():
     ap.add_argument("--cache", default=CACHE)
     ap.add_argument("--json")
     ap.add_argument("--plot")
+    ap.add_argument("--segmentation", default="classical", choices=SEGMENTATION,
+                    help="semreg:register's SEGMENTATION (learned: the shipped network)")
     a = ap.parse_args()
     seeds = range(a.first_seed, a.first_seed + a.scenes)
     for seed in seeds:          # generation streams on one core; registrations run in jobs
@@ -174,7 +177,7 @@ def main():
           f"{'check':>8} {'s':>4}  why")
     records = []
     with ThreadPoolExecutor(a.jobs) as pool:
-        for r in pool.map(lambda s: run_one(a.cache, s), seeds):
+        for r in pool.map(lambda s: run_one(a.cache, s, a.segmentation), seeds):
             records.append(r)
             check = f"{r['check'] * 100:7.2f}c" if "check" in r else "      – "
             print(f"{r['seed']:>5} {r['layout']:<12} {r['family']:<15} "

@@ -1,14 +1,18 @@
-"""Benchmark of stage 2 (segment): per-class IoU of the classical method on synthetic scenes at
-several cell sizes, tuning and held-out seeds apart, background false positives, time per
-megapixel of both methods, and a 10 000 × 10 000 px run with its peak memory.
+"""Benchmark of stage 2 (segment): per-class IoU of a segmentation method (the classical one,
+or the shipped network with --method learned) on synthetic scenes at several cell sizes,
+tuning and held-out seeds apart, background false positives, time per megapixel, and a
+10 000 × 10 000 px run with its peak memory.
 
     .venv/bin/python bench/bench_segment.py [--seeds 0,1,2,3,4] [--held-out 100,101,102]
         [--cells 0.02,0.05,0.10] [--cache DIR] [--big 10000] [--no-timing] [--json FILE]
+        [--randomized] [--method classical|learned]
 
 Scenes: SceneParams(seed, length=80, cell=CELL, density=1500) for each cell size (the ortho's
 GSD; the intensity raster is the scene's point cloud through rasterize_pointcloud on the
 ortho's grid, with its default 3 px maximum filter), cached under --cache. The rules are tuned
 on --seeds only; --held-out seeds are never looked at while tuning and are reported apart.
+The network trained on seeds 5000 and up (tools/train_segmenter.py): every seed here is
+unseen by it.
 IoU is counted on the ground each sensor sees: in the ortho, off roofs, cars, tree crowns and
 poles (synthetic.ortho.covered_area); in the intensity raster, on cells with data; the truth
 polygons are moved into point-cloud coordinates by the scene's misalignment. Per class and
@@ -46,8 +50,8 @@ KERB_BAND = 0.3            # m either side of the carriageway's edge
 EDGE_BAND = 0.06           # m: false positives this close to a truth marking are its outline
 EDGE_PIXELS = 1.5          # … or this many cells, at coarse cells
 SENSORS = ["ortho", "intensity"]
-UNCLASSED = 255            # truth value of paint that has no class
 RANDOMIZED = False         # set by --randomized: scenes drawn by random_scene_params
+METHOD = "classical"       # set by --method
 
 
 def main():
@@ -69,7 +73,7 @@ def main():
                 for sensor in SENSORS:
                     stats, seconds, mp = _evaluate(folder, sensor)
                     runs[sensor].append(stats)
-                    timing.setdefault(("classical", sensor), []).append(seconds / mp)
+                    timing.setdefault((METHOD, sensor), []).append(seconds / mp)
                 if args.timing and cell == args.cells[0] and split == "tuning":
                     timing.setdefault(("onnx", "ortho"), []).append(_onnx_time(folder))
             summary = {sensor: _summary(r) for sensor, r in runs.items()}
@@ -106,13 +110,16 @@ def _args():
     parser.add_argument("--json", help="write the figures to this JSON file")
     parser.add_argument("--sensors", default=",".join(SENSORS),
                         help="the sensors measured (default: both)")
+    parser.add_argument("--method", default="classical", choices=("classical", "learned"),
+                        help="the segmentation measured (learned: models/markings_unet.onnx)")
     parser.add_argument("--randomized", action="store_true",
                         help="randomized scenes (random_scene_params: layouts, standards, "
                              "surfaces, sensors drawn per seed; 40 × 40 m)")
     args = parser.parse_args()
     SENSORS[:] = args.sensors.split(",")
-    global RANDOMIZED
+    global RANDOMIZED, METHOD
     RANDOMIZED = args.randomized
+    METHOD = args.method
     return args
 
 
@@ -135,66 +142,25 @@ def _scene(seed, cell, cache):
     return folder
 
 
-def _layout(scene):
-    """The scene's layout, rebuilt from its parameters (style included)."""
-    from semantic_registration.core.synthetic.layout import DEPTH, make_layout
-    from semantic_registration.core.synthetic.scene import SceneParams
-
-    p = {k: tuple(v) if isinstance(v, list) else v for k, v in scene["params"].items()}
-    params = SceneParams(**p)
-    return make_layout(params.seed, params.length, params.origin, style=params.style(),
-                       depth=params.width or DEPTH)
-
-
-def _truth(folder, grid, sensor):
-    """(truth class raster, visible mask, the scene's layout and params) on `grid`."""
-    from shapely import affinity
-    from shapely import wkb
-
-    from semantic_registration.core.geom_raster import burn
-    from semantic_registration.core.synthetic.ortho import covered_area
-    from semantic_registration.core.vector_io import read_layer
-
-    scene = json.load(open(os.path.join(folder, "scene.json")))
-    layout = _layout(scene)
-    rows, _ = read_layer(os.path.join(folder, "markings_truth.gpkg"))
-    items = [(wkb.loads(g), a["class_id"]) for g, a in rows]
-    other = os.path.join(folder, "other_paint.gpkg")
-    # paint of no class (give-way teeth, stall lines, hatching): marked there is no false
-    # positive, nor a class
-    unclassed = [(wkb.loads(g), UNCLASSED) for g, _ in read_layer(other)[0]] \
-        if os.path.exists(other) else []
-    if sensor == "intensity":
-        m = scene["misalignment"]
-        coeffs = [m["a"], m["b"], m["c"], m["d"], m["e"], m["f"]]
-        items = [(affinity.affine_transform(g, coeffs), c) for g, c in items]
-        unclassed = [(affinity.affine_transform(g, coeffs), c) for g, c in unclassed]
-        hidden = None
-    else:
-        hidden = burn(grid, [(covered_area(layout, scene["params"]["seed"]), 1)]) > 0
-    truth = burn(grid, items)
-    if unclassed:
-        truth[(burn(grid, unclassed) > 0) & (truth == 0)] = UNCLASSED
-    return truth, hidden, layout, scene
-
-
 # ---------------------------------------------------------------- measurements
 
 def _evaluate(folder, sensor):
     from semantic_registration.core.raster_io import open_raster, raster_grid
     from semantic_registration.core.segment import segment_markings
     from semantic_registration.core.segment.source import open_source
+    from semantic_registration.core.synthetic.truth import UNCLASSED, truth_raster
 
     raster = os.path.join(folder, f"{sensor}.tif")
-    out = os.path.join(folder, f"semantic_{sensor}.tif")
+    out = os.path.join(folder, f"semantic_{sensor}_{METHOD}.tif")
     start = time.perf_counter()
-    segment_markings(raster, out, os.path.join(folder, f"markings_{sensor}.gpkg"))
+    segment_markings(raster, out, os.path.join(folder, f"markings_{sensor}_{METHOD}.gpkg"),
+                     method=METHOD, sensor=sensor)
     seconds = time.perf_counter() - start
     source = open_source(raster)
     grid = source.grid
     _, valid = source.read(0, 0, grid.width, grid.height)
     pred = open_raster(out).ReadAsArray()
-    truth, hidden, layout, scene = _truth(folder, raster_grid(out), sensor)
+    truth, hidden, layout, scene = truth_raster(folder, raster_grid(out), sensor)
     seen = valid if hidden is None else valid & ~hidden
     stats = {"inter": np.zeros(14), "union": np.zeros(14), "truth": np.zeros(14)}
     for c in range(1, 14):
@@ -221,6 +187,7 @@ def _fp_by_place(fp, grid, layout, scene, sensor):
 
     from semantic_registration.core.geom_raster import burn
     from semantic_registration.core.synthetic.ortho import shadow_area
+    from semantic_registration.core.synthetic.truth import misalignment_coeffs
 
     cars = layout.ortho_cars if sensor == "ortho" else layout.lidar_cars
     places = {"cars": [c.footprint().buffer(0.3) for c in cars],
@@ -229,8 +196,7 @@ def _fp_by_place(fp, grid, layout, scene, sensor):
         shade = shadow_area(layout, scene["params"]["seed"])
         places["shadow edges"] = [shade.boundary.buffer(0.2)]
     else:
-        m = scene["misalignment"]
-        coeffs = [m["a"], m["b"], m["c"], m["d"], m["e"], m["f"]]
+        coeffs = misalignment_coeffs(scene)
         places = {k: [affinity.affine_transform(g, coeffs) for g in v]
                   for k, v in places.items()}
     out, left = {}, fp.copy()
@@ -331,7 +297,7 @@ def _mosaic(folder, edge):
 def _print_big(folder, args):
     vrt = _mosaic(folder, args.big)
     print(f"\n{args.big} × {args.big} px ({args.big ** 2 / 1e6:.0f} MP) mosaic of one ortho")
-    for method in ("classical", "onnx"):
+    for method in ("classical", "learned", "onnx"):
         report = _child(method, vrt, os.path.join(folder, f"big_{method}.tif"),
                         os.path.join(folder, f"big_{method}.gpkg"))
         per_mp = report["seconds"] / (args.big ** 2 / 1e6)

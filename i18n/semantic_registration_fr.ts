@@ -776,6 +776,11 @@
     </message>
     <message>
       <location filename="../processing/labels.py" line="7" />
+      <source>Shipped markings network (U-Net)</source>
+      <translation type="unfinished" />
+    </message>
+    <message>
+      <location filename="../processing/labels.py" line="7" />
       <source>Marking rasters</source>
       <translation>Rasters du marquage</translation>
     </message>
@@ -1052,7 +1057,7 @@
     </message>
     <message>
       <location filename="../processing/alg_register.py" line="82" />
-      <source>classical: training-free marking extraction; onnx: your YOLO-seg models below.</source>
+      <source>classical: training-free marking extraction; onnx: your YOLO-seg models below; learned: the plugin's shipped markings network (models/markings_unet.onnx), or networks of its kind given below.</source>
       <translation type="unfinished" />
     </message>
     <message>
@@ -1061,122 +1066,122 @@
       <translation type="unfinished" />
     </message>
     <message>
-      <location filename="../processing/alg_register.py" line="87" />
-      <source>Ultralytics YOLOv8/YOLO11-seg ONNX export, used when segmentation is 'onnx'.</source>
+      <location filename="../processing/alg_register.py" line="89" />
+      <source>Ultralytics YOLOv8/YOLO11-seg ONNX export, used when segmentation is 'onnx' (with 'learned': another markings network in place of the shipped one).</source>
       <translation type="unfinished" />
     </message>
     <message>
-      <location filename="../processing/alg_register.py" line="90" />
+      <location filename="../processing/alg_register.py" line="93" />
       <source>Maps the models' labels onto the plugin's classes.</source>
       <translation type="unfinished" />
     </message>
     <message>
-      <location filename="../processing/alg_register.py" line="90" />
+      <location filename="../processing/alg_register.py" line="93" />
       <source>Class map (JSON)</source>
       <translation type="unfinished" />
     </message>
     <message>
-      <location filename="../processing/alg_register.py" line="93" />
+      <location filename="../processing/alg_register.py" line="96" />
       <source>Keypoint detector and matcher: XFeat + LighterGlue (fast default), ALIKED + LightGlue (accurate), SIFT/RootSIFT + FLANN (classical baselines).</source>
       <translation type="unfinished" />
     </message>
     <message>
-      <location filename="../processing/alg_register.py" line="93" />
+      <location filename="../processing/alg_register.py" line="96" />
       <source>Matching method</source>
       <translation type="unfinished" />
     </message>
     <message>
-      <location filename="../processing/alg_register.py" line="97" />
+      <location filename="../processing/alg_register.py" line="100" />
       <source>semantic: the marking rasters (the paper's way); original: the rasters themselves.</source>
       <translation type="unfinished" />
     </message>
     <message>
-      <location filename="../processing/alg_register.py" line="97" />
+      <location filename="../processing/alg_register.py" line="100" />
       <source>Match on</source>
       <translation type="unfinished" />
     </message>
     <message>
-      <location filename="../processing/alg_register.py" line="99" />
+      <location filename="../processing/alg_register.py" line="102" />
       <source>Upper bound of the point cloud's shift at the centre of its data. A rotation about that centre (below) moves far points farther: the two are combined over the area, so give each as you know it.</source>
       <translation type="unfinished" />
     </message>
     <message>
-      <location filename="../processing/alg_register.py" line="99" />
+      <location filename="../processing/alg_register.py" line="102" />
       <source>Largest expected offset (m)</source>
       <translation type="unfinished" />
     </message>
     <message>
-      <location filename="../processing/alg_register.py" line="104" />
+      <location filename="../processing/alg_register.py" line="107" />
       <source>Rotations up to this (about the centre of the point cloud's data) are searched over the whole overlap before matching.</source>
       <translation type="unfinished" />
     </message>
     <message>
-      <location filename="../processing/alg_register.py" line="104" />
+      <location filename="../processing/alg_register.py" line="107" />
       <source>Largest rotation (°)</source>
       <translation type="unfinished" />
     </message>
     <message>
-      <location filename="../processing/alg_register.py" line="109" />
+      <location filename="../processing/alg_register.py" line="112" />
       <source>Drop matches on long lines (edge, restriction, no-parking lines).</source>
       <translation type="unfinished" />
     </message>
     <message>
-      <location filename="../processing/alg_register.py" line="109" />
+      <location filename="../processing/alg_register.py" line="112" />
       <source>Drop poor-anchor classes</source>
       <translation type="unfinished" />
     </message>
     <message>
-      <location filename="../processing/alg_register.py" line="112" />
+      <location filename="../processing/alg_register.py" line="115" />
       <source>auto (default; see semreg:estimatetransform): the affine when the matches determine its shear and second scale, else the similarity. Or affine (6 parameters), similarity (4) or translation (2).</source>
       <translation type="unfinished" />
     </message>
     <message>
-      <location filename="../processing/alg_register.py" line="112" />
+      <location filename="../processing/alg_register.py" line="115" />
       <source>Transform model</source>
       <translation type="unfinished" />
     </message>
     <message>
-      <location filename="../processing/alg_register.py" line="117" />
+      <location filename="../processing/alg_register.py" line="120" />
       <source>Largest residual of a kept match. Default: five cells.</source>
       <translation type="unfinished" />
     </message>
     <message>
-      <location filename="../processing/alg_register.py" line="117" />
+      <location filename="../processing/alg_register.py" line="120" />
       <source>RANSAC threshold (m)</source>
       <translation type="unfinished" />
     </message>
     <message>
-      <location filename="../processing/alg_register.py" line="120" />
+      <location filename="../processing/alg_register.py" line="123" />
       <source>Keep a transform the verification doubts (e.g. markings that repeat, or matches on a single marking), after checking it yourself. A failed one is never kept.</source>
       <translation type="unfinished" />
     </message>
     <message>
-      <location filename="../processing/alg_register.py" line="120" />
+      <location filename="../processing/alg_register.py" line="123" />
       <source>Accept a doubtful transform</source>
       <translation type="unfinished" />
     </message>
     <message>
-      <location filename="../processing/alg_register.py" line="124" />
+      <location filename="../processing/alg_register.py" line="127" />
       <source>Control/check points to assess the result on (else the kept matches are used).</source>
       <translation type="unfinished" />
     </message>
     <message>
-      <location filename="../processing/alg_register.py" line="124" />
+      <location filename="../processing/alg_register.py" line="127" />
       <source>Control points</source>
       <translation type="unfinished" />
     </message>
     <message>
-      <location filename="../processing/alg_register.py" line="128" />
+      <location filename="../processing/alg_register.py" line="131" />
       <source>Also write registered copies of the point clouds into &lt;folder&gt;/registered.</source>
       <translation type="unfinished" />
     </message>
     <message>
-      <location filename="../processing/alg_register.py" line="128" />
+      <location filename="../processing/alg_register.py" line="131" />
       <source>Write registered LAZ</source>
       <translation type="unfinished" />
     </message>
     <message>
-      <location filename="../processing/alg_register.py" line="136" />
+      <location filename="../processing/alg_register.py" line="139" />
       <source>Verification verdict</source>
       <translation type="unfinished" />
     </message>
@@ -1477,107 +1482,112 @@
       <translation>Sélection du sol</translation>
     </message>
     <message>
-      <location filename="../ui/dock.py" line="202" />
+      <location filename="../ui/dock.py" line="206" />
+      <source>Markings found by</source>
+      <translation type="unfinished" />
+    </message>
+    <message>
+      <location filename="../ui/dock.py" line="207" />
       <source>Drop matches on long lines (poor anchors)</source>
       <translation>Écarter les appariements sur les lignes longues (mauvais ancrages)</translation>
     </message>
     <message>
-      <location filename="../ui/dock.py" line="204" />
+      <location filename="../ui/dock.py" line="209" />
       <source>Accept a transform the verification doubts</source>
       <translation type="unfinished" />
     </message>
     <message>
-      <location filename="../ui/dock.py" line="205" />
+      <location filename="../ui/dock.py" line="210" />
       <source>Off: a doubtful verdict (markings that repeat, matches on one marking, a prior too tight) stops the run with its reasons. Turn on only after checking the result yourself. A failed verdict is never accepted.</source>
       <translation type="unfinished" />
     </message>
     <message>
-      <location filename="../ui/dock.py" line="210" />
+      <location filename="../ui/dock.py" line="215" />
       <source>Full run also writes the registered LAZ</source>
       <translation>La chaîne complète écrit aussi le LAZ recalé</translation>
     </message>
     <message>
-      <location filename="../ui/dock.py" line="215" />
+      <location filename="../ui/dock.py" line="220" />
       <source>Run</source>
       <translation>Exécution</translation>
     </message>
     <message>
-      <location filename="../ui/dock.py" line="224" />
+      <location filename="../ui/dock.py" line="229" />
       <source>Run all stages</source>
       <translation>Exécuter toutes les étapes</translation>
     </message>
     <message>
-      <location filename="../ui/dock.py" line="225" />
+      <location filename="../ui/dock.py" line="230" />
       <source>semreg:register: every stage in one background run.</source>
       <translation>semreg:register : toutes les étapes en un calcul d'arrière-plan.</translation>
     </message>
     <message>
-      <location filename="../ui/dock.py" line="228" />
+      <location filename="../ui/dock.py" line="233" />
       <source>Register the whole drive (corridor)</source>
       <translation type="unfinished" />
     </message>
     <message>
-      <location filename="../ui/dock.py" line="229" />
+      <location filename="../ui/dock.py" line="234" />
       <source>semreg:registercorridor: the drive cut into segments along its path, each registered and verified, then one correction that varies smoothly along the path; segments that fail are bridged from their neighbours and flagged.</source>
       <translation type="unfinished" />
     </message>
     <message>
-      <location filename="../ui/dock.py" line="240" />
+      <location filename="../ui/dock.py" line="245" />
       <source>Cancel</source>
       <translation>Annuler</translation>
     </message>
     <message>
-      <location filename="../ui/dock.py" line="245" />
+      <location filename="../ui/dock.py" line="250" />
       <source>Ready.</source>
       <translation>Prêt.</translation>
     </message>
     <message>
-      <location filename="../ui/dock.py" line="251" />
+      <location filename="../ui/dock.py" line="256" />
       <source>Result</source>
       <translation>Résultat</translation>
     </message>
     <message>
-      <location filename="../ui/dock.py" line="257" />
+      <location filename="../ui/dock.py" line="262" />
       <source>Apply to point cloud</source>
       <translation>Appliquer au nuage de points</translation>
     </message>
     <message>
-      <location filename="../ui/dock.py" line="262" />
+      <location filename="../ui/dock.py" line="267" />
       <source>Open report</source>
       <translation>Ouvrir le rapport</translation>
     </message>
     <message>
-      <location filename="../ui/dock.py" line="353" />
+      <location filename="../ui/dock.py" line="359" />
       <source>Cancelling …</source>
       <translation>Annulation …</translation>
     </message>
     <message>
-      <location filename="../ui/dock.py" line="370" />
+      <location filename="../ui/dock.py" line="376" />
       <source>{step} …</source>
       <translation>{step} …</translation>
     </message>
     <message>
-      <location filename="../ui/dock.py" line="383" />
+      <location filename="../ui/dock.py" line="389" />
       <source>{step}: {stage}</source>
       <translation>{step} : {stage}</translation>
     </message>
     <message>
-      <location filename="../ui/dock.py" line="398" />
+      <location filename="../ui/dock.py" line="404" />
       <source>Done.</source>
       <translation>Terminé.</translation>
     </message>
     <message>
-      <location filename="../ui/dock.py" line="404" />
+      <location filename="../ui/dock.py" line="410" />
       <source>Cancelled; no partial output was kept.</source>
       <translation>Annulé ; aucune sortie partielle n'a été gardée.</translation>
     </message>
     <message>
-      <location filename="../ui/dock.py" line="429" />
+      <location filename="../ui/dock.py" line="435" />
       <source> — outdated: an earlier stage ran again since; run this one again</source>
       <translation> — périmé : une étape antérieure a été refaite depuis ; relancez celle-ci</translation>
     </message>
     <message>
-      <location filename="../ui/dock.py" line="470" />
+      <location filename="../ui/dock.py" line="476" />
       <source>no web browser could be started; open the report yourself: {path}</source>
       <translation>aucun navigateur n'a pu être lancé ; ouvrez le rapport vous-même : {path}</translation>
     </message>
@@ -1722,42 +1732,42 @@
       <translation>Rastérisation du nuage de points</translation>
     </message>
     <message>
-      <location filename="../ui/stages.py" line="247" />
+      <location filename="../ui/stages.py" line="248" />
       <source>Segment markings ({sensor})</source>
       <translation>Segmentation du marquage ({sensor})</translation>
     </message>
     <message>
-      <location filename="../ui/stages.py" line="261" />
+      <location filename="../ui/stages.py" line="262" />
       <source>Match features</source>
       <translation>Apparier les points caractéristiques</translation>
     </message>
     <message>
-      <location filename="../ui/stages.py" line="270" />
+      <location filename="../ui/stages.py" line="271" />
       <source>Filter matches</source>
       <translation>Filtrer les appariements</translation>
     </message>
     <message>
-      <location filename="../ui/stages.py" line="282" />
+      <location filename="../ui/stages.py" line="283" />
       <source>Estimate transform</source>
       <translation>Estimer la transformation</translation>
     </message>
     <message>
-      <location filename="../ui/stages.py" line="290" />
+      <location filename="../ui/stages.py" line="291" />
       <source>Assess accuracy</source>
       <translation>Évaluer la précision</translation>
     </message>
     <message>
-      <location filename="../ui/stages.py" line="307" />
+      <location filename="../ui/stages.py" line="309" />
       <source>Register (all stages)</source>
       <translation>Recalage (toutes les étapes)</translation>
     </message>
     <message>
-      <location filename="../ui/stages.py" line="324" />
+      <location filename="../ui/stages.py" line="326" />
       <source>Corridor shift field (band 1 dx, band 2 dy, m)</source>
       <translation type="unfinished" />
     </message>
     <message>
-      <location filename="../ui/stages.py" line="332" />
+      <location filename="../ui/stages.py" line="334" />
       <source>Apply transform to the point cloud</source>
       <translation>Application de la transformation au nuage de points</translation>
     </message>
@@ -1771,131 +1781,131 @@
     </message>
     <message>
       <location filename="../processing/alg_segment_markings.py" line="20" />
-      <source>Stage 2. Finds road markings in a UAV orthophoto or in a LiDAR ground-intensity raster (from semreg:rasterizepointcloud) and writes a semantic raster (one byte per pixel: the class id of the plugin's 13-class table, 0 = background, with a colour table) on the input's grid, and the marking polygons with class_id, class_name, score and area. 'classical' needs no model: paint is extracted as thin bright strokes against the local background (robust to shadows and intensity falloff) and each marking is classified from its shape in metres. 'onnx' runs a YOLOv8/YOLO11-seg instance-segmentation model exported to ONNX on overlapping tiles and stitches markings across tile edges; a class map (JSON: model label name or id → class name) translates the model's labels.</source>
+      <source>Stage 2. Finds road markings in a UAV orthophoto or in a LiDAR ground-intensity raster (from semreg:rasterizepointcloud) and writes a semantic raster (one byte per pixel: the class id of the plugin's 13-class table, 0 = background, with a colour table) on the input's grid, and the marking polygons with class_id, class_name, score and area. 'classical' needs no model: paint is extracted as thin bright strokes against the local background (robust to shadows and intensity falloff) and each marking is classified from its shape in metres. 'learned' runs the plugin's own small network (a U-Net shipped in models/, trained on randomized synthetic roads of many marking standards; no model file needed): better than classical on crossings and edge lines, worse on arrows and dashed lanes, with more false positives (README, Stage 2). 'onnx' runs a YOLOv8/YOLO11-seg instance-segmentation model exported to ONNX on overlapping tiles and stitches markings across tile edges; a class map (JSON: model label name or id → class name) translates the model's labels.</source>
       <translation type="unfinished" />
     </message>
     <message>
-      <location filename="../processing/alg_segment_markings.py" line="33" />
+      <location filename="../processing/alg_segment_markings.py" line="37" />
       <source>RGB orthophoto, or the intensity GeoTIFF of semreg:rasterizepointcloud (band 1 intensity, band 2 point count).</source>
       <translation type="unfinished" />
     </message>
     <message>
-      <location filename="../processing/alg_segment_markings.py" line="33" />
+      <location filename="../processing/alg_segment_markings.py" line="37" />
       <source>Raster (ortho or intensity)</source>
       <translation type="unfinished" />
     </message>
     <message>
-      <location filename="../processing/alg_segment_markings.py" line="36" />
-      <source>classical: training-free paint extraction and shape rules; onnx: a YOLO-seg model (give its file below).</source>
+      <location filename="../processing/alg_segment_markings.py" line="40" />
+      <source>classical: training-free paint extraction and shape rules; onnx: a YOLO-seg model (give its file below); learned: the shipped markings network (or another of its kind given as the model).</source>
       <translation type="unfinished" />
     </message>
     <message>
-      <location filename="../processing/alg_segment_markings.py" line="36" />
+      <location filename="../processing/alg_segment_markings.py" line="40" />
       <source>Method</source>
       <translation type="unfinished" />
     </message>
     <message>
-      <location filename="../processing/alg_segment_markings.py" line="39" />
+      <location filename="../processing/alg_segment_markings.py" line="44" />
       <source>What the raster shows. auto: three or more bands make an ortho, one or two an intensity raster.</source>
       <translation type="unfinished" />
     </message>
     <message>
-      <location filename="../processing/alg_segment_markings.py" line="39" />
+      <location filename="../processing/alg_segment_markings.py" line="44" />
       <source>Sensor</source>
       <translation type="unfinished" />
     </message>
     <message>
-      <location filename="../processing/alg_segment_markings.py" line="42" />
-      <source>YOLOv8/YOLO11-seg ONNX export (input 'images' 1×3×H×W, outputs 'output0' and 'output1'); needed by the onnx method.</source>
+      <location filename="../processing/alg_segment_markings.py" line="47" />
+      <source>YOLOv8/YOLO11-seg ONNX export (input 'images' 1×3×H×W, outputs 'output0' and 'output1'); needed by the onnx method. With learned: optional, a network written by the plugin's tools/train_segmenter.py in place of the shipped one.</source>
       <translation type="unfinished" />
     </message>
     <message>
-      <location filename="../processing/alg_segment_markings.py" line="42" />
+      <location filename="../processing/alg_segment_markings.py" line="47" />
       <source>ONNX model</source>
       <translation type="unfinished" />
     </message>
     <message>
-      <location filename="../processing/alg_segment_markings.py" line="46" />
+      <location filename="../processing/alg_segment_markings.py" line="52" />
       <source>JSON object from the model's label names (or ids) to the plugin's class names; labels mapped to null are dropped. Default: labels named like the plugin's classes.</source>
       <translation type="unfinished" />
     </message>
     <message>
-      <location filename="../processing/alg_segment_markings.py" line="46" />
+      <location filename="../processing/alg_segment_markings.py" line="52" />
       <source>Class map (JSON)</source>
       <translation type="unfinished" />
     </message>
     <message>
-      <location filename="../processing/alg_segment_markings.py" line="50" />
+      <location filename="../processing/alg_segment_markings.py" line="56" />
       <source>onnx: detections scoring below this are dropped.</source>
       <translation type="unfinished" />
     </message>
     <message>
-      <location filename="../processing/alg_segment_markings.py" line="50" />
+      <location filename="../processing/alg_segment_markings.py" line="56" />
       <source>Confidence threshold</source>
       <translation type="unfinished" />
     </message>
     <message>
-      <location filename="../processing/alg_segment_markings.py" line="53" />
+      <location filename="../processing/alg_segment_markings.py" line="59" />
       <source>onnx: of two same-class detections overlapping more than this, the weaker is dropped.</source>
       <translation type="unfinished" />
     </message>
     <message>
-      <location filename="../processing/alg_segment_markings.py" line="53" />
+      <location filename="../processing/alg_segment_markings.py" line="59" />
       <source>NMS IoU threshold</source>
       <translation type="unfinished" />
     </message>
     <message>
-      <location filename="../processing/alg_segment_markings.py" line="57" />
-      <source>Edge of the windows the raster is processed in. 0: the model's input size (onnx) or 2048 px (classical).</source>
+      <location filename="../processing/alg_segment_markings.py" line="63" />
+      <source>Edge of the windows the raster is processed in. 0: the model's input size (onnx), 2048 px (classical) or 1024 px (learned), plus the overlap.</source>
       <translation type="unfinished" />
     </message>
     <message>
-      <location filename="../processing/alg_segment_markings.py" line="57" />
+      <location filename="../processing/alg_segment_markings.py" line="63" />
       <source>Tile size (px)</source>
       <translation type="unfinished" />
     </message>
     <message>
-      <location filename="../processing/alg_segment_markings.py" line="61" />
-      <source>Pixels neighbouring windows share, so markings across a window edge come out whole. -1: a quarter of the tile (onnx), or 8 m of context (classical).</source>
+      <location filename="../processing/alg_segment_markings.py" line="67" />
+      <source>Pixels neighbouring windows share, so markings across a window edge come out whole. -1: a quarter of the tile (onnx), or 8 m (classical) or 6 m (learned) of context.</source>
       <translation type="unfinished" />
     </message>
     <message>
-      <location filename="../processing/alg_segment_markings.py" line="61" />
+      <location filename="../processing/alg_segment_markings.py" line="67" />
       <source>Tile overlap (px)</source>
       <translation type="unfinished" />
     </message>
     <message>
-      <location filename="../processing/alg_segment_markings.py" line="65" />
+      <location filename="../processing/alg_segment_markings.py" line="72" />
       <source>GeoTIFF, uint8 class id per pixel (0 = background), on the input's grid.</source>
       <translation type="unfinished" />
     </message>
     <message>
-      <location filename="../processing/alg_segment_markings.py" line="65" />
+      <location filename="../processing/alg_segment_markings.py" line="72" />
       <source>Semantic raster</source>
       <translation type="unfinished" />
     </message>
     <message>
-      <location filename="../processing/alg_segment_markings.py" line="68" />
+      <location filename="../processing/alg_segment_markings.py" line="75" />
       <source>Marking polygons</source>
       <translation type="unfinished" />
     </message>
     <message>
-      <location filename="../processing/alg_segment_markings.py" line="70" />
+      <location filename="../processing/alg_segment_markings.py" line="77" />
       <source>GeoPackage of the markings: class_id, class_name, score, area (m²).</source>
       <translation type="unfinished" />
     </message>
     <message>
-      <location filename="../processing/alg_segment_markings.py" line="71" />
+      <location filename="../processing/alg_segment_markings.py" line="78" />
       <source>Markings</source>
       <translation type="unfinished" />
     </message>
     <message>
-      <location filename="../processing/alg_segment_markings.py" line="72" />
+      <location filename="../processing/alg_segment_markings.py" line="79" />
       <source>Sensor used</source>
       <translation type="unfinished" />
     </message>
     <message>
-      <location filename="../processing/alg_segment_markings.py" line="73" />
+      <location filename="../processing/alg_segment_markings.py" line="80" />
       <source>Markings per class (JSON)</source>
       <translation type="unfinished" />
     </message>

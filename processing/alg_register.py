@@ -17,7 +17,7 @@ from .qgis_io import control_points_from_source, raster_file
 from .styles import load_styled, style_markings, style_matches, style_residuals
 
 Number = QgsProcessingParameterNumber.Type
-SEGMENTATION = ["classical", "onnx"]
+SEGMENTATION = ["classical", "onnx", "learned"]
 MATCH_ON = ["semantic", "original"]
 # output name → (key in core.pipeline.FILES, output class, label, style when loaded)
 PRODUCTS = {
@@ -81,11 +81,14 @@ class RegisterAlgorithm(SemregAlgorithm):
           "csf: cloth simulation filter; classification: class 2 of the files; none.")
         p(QgsProcessingParameterEnum("SEGMENTATION", self.tr("Segmentation"), SEGMENTATION,
                                      defaultValue=0),
-          "classical: training-free marking extraction; onnx: your YOLO-seg models below.")
+          "classical: training-free marking extraction; onnx: your YOLO-seg models below; "
+          "learned: the plugin's shipped markings network (models/markings_unet.onnx), or "
+          "networks of its kind given below.")
         for name, label in (("ORTHO_MODEL", "Ortho segmentation model (ONNX)"),
                             ("INTENSITY_MODEL", "Intensity segmentation model (ONNX)")):
             p(QgsProcessingParameterFile(name, self.tr(label), extension="onnx", optional=True),
-              "Ultralytics YOLOv8/YOLO11-seg ONNX export, used when segmentation is 'onnx'.",
+              "Ultralytics YOLOv8/YOLO11-seg ONNX export, used when segmentation is 'onnx' "
+              "(with 'learned': another markings network in place of the shipped one).",
               advanced=True)
         p(QgsProcessingParameterFile("CLASS_MAP", self.tr("Class map (JSON)"), extension="json",
                                      optional=True),

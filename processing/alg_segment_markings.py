@@ -24,8 +24,12 @@ class SegmentMarkingsAlgorithm(SemregAlgorithm):
             "class_name, score and area. 'classical' needs no model: paint is extracted as "
             "thin bright strokes against the local background (robust to shadows and "
             "intensity falloff) and each marking is classified from its shape in metres. "
-            "'onnx' runs a YOLOv8/YOLO11-seg instance-segmentation model exported to ONNX on "
-            "overlapping tiles and stitches markings across tile edges; a class map (JSON: "
+            "'learned' runs the plugin's own small network (a U-Net shipped in models/, trained "
+            "on randomized synthetic roads of many marking standards; no model file needed): "
+            "better than classical on crossings and edge lines, worse on arrows and dashed "
+            "lanes, with more false positives (README, Stage 2). 'onnx' runs a YOLOv8/YOLO11-"
+            "seg instance-segmentation model exported to ONNX on overlapping tiles and "
+            "stitches markings across tile edges; a class map (JSON: "
             "model label name or id → class name) translates the model's labels.")
 
     def initAlgorithm(self, config=None):  # noqa: N802 (QGIS API name)
@@ -35,14 +39,16 @@ class SegmentMarkingsAlgorithm(SemregAlgorithm):
           "intensity, band 2 point count).")
         p(QgsProcessingParameterEnum("METHOD", self.tr("Method"), list(METHODS), defaultValue=0),
           "classical: training-free paint extraction and shape rules; onnx: a YOLO-seg model "
-          "(give its file below).")
+          "(give its file below); learned: the shipped markings network (or another of its "
+          "kind given as the model).")
         p(QgsProcessingParameterEnum("SENSOR", self.tr("Sensor"), list(SENSORS), defaultValue=0),
           "What the raster shows. auto: three or more bands make an ortho, one or two an "
           "intensity raster.")
         p(QgsProcessingParameterFile("MODEL", self.tr("ONNX model"), extension="onnx",
                                      optional=True),
           "YOLOv8/YOLO11-seg ONNX export (input 'images' 1×3×H×W, outputs 'output0' and "
-          "'output1'); needed by the onnx method.")
+          "'output1'); needed by the onnx method. With learned: optional, a network written by "
+          "the plugin's tools/train_segmenter.py in place of the shipped one.")
         p(QgsProcessingParameterFile("CLASS_MAP", self.tr("Class map (JSON)"), extension="json",
                                      optional=True),
           "JSON object from the model's label names (or ids) to the plugin's class names; "
@@ -56,12 +62,13 @@ class SegmentMarkingsAlgorithm(SemregAlgorithm):
           "dropped.")
         p(QgsProcessingParameterNumber("TILE", self.tr("Tile size (px)"), Number.Integer, 0,
                                        minValue=0),
-          "Edge of the windows the raster is processed in. 0: the model's input size (onnx) "
-          "or 2048 px (classical).", advanced=True)
+          "Edge of the windows the raster is processed in. 0: the model's input size (onnx), "
+          "2048 px (classical) or 1024 px (learned), plus the overlap.", advanced=True)
         p(QgsProcessingParameterNumber("OVERLAP", self.tr("Tile overlap (px)"), Number.Integer,
                                        -1, minValue=-1),
           "Pixels neighbouring windows share, so markings across a window edge come out whole. "
-          "-1: a quarter of the tile (onnx), or 8 m of context (classical).", advanced=True)
+          "-1: a quarter of the tile (onnx), or 8 m (classical) or 6 m (learned) of context.",
+          advanced=True)
         p(QgsProcessingParameterRasterDestination("OUTPUT", self.tr("Semantic raster")),
           "GeoTIFF, uint8 class id per pixel (0 = background), on the input's grid.")
         polygons = QgsProcessingParameterVectorDestination(

@@ -82,5 +82,12 @@ def pytest_unconfigure(config):
     os._exit(int(status))
 
 
+@pytest.hookimpl(tryfirst=True)
 def pytest_sessionfinish(session, exitstatus):
+    """Keep the exit status, and collect no garbage from here on: QGIS has exited with the
+    session's fixtures, and a collection during pytest's own cleanup (the tmp_path folders'
+    removal) segfaulted the same way."""
+    import gc
+
+    gc.disable()
     session.config._semreg_exitstatus = exitstatus

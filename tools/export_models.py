@@ -50,10 +50,10 @@ import onnxruntime as ort
 import torch
 import torch.nn.functional as F
 from kornia.feature.lightglue import CrossBlock as KorniaCrossBlock
-from onnx import numpy_helper
 from torch import nn
 
-from optimize_models import REWRITES as XFEAT_REWRITES  # tools/, next to this script
+from onnx_fp16 import store_weights_fp16  # tools/, next to this script
+from optimize_models import REWRITES as XFEAT_REWRITES
 from optimize_models import rewrite as rewrite_xfeat_detector
 
 
@@ -137,7 +137,6 @@ VERIFY_THRESHOLD = 0.1  # LightGlue's default match threshold, applied when comp
 # the machine's). One 1024² XFeat window pair, detections one after the other: 0.50 -> 0.43 s
 # on the quiet machine, 1.26 -> 0.91 s beside another busy process.
 SESSION_CONFIG = {"session.set_denormal_as_zero": "1", "session.intra_op.allow_spinning": "0"}
-FP16_MIN_ELEMENTS = 1024  # smaller tensors (biases, norm statistics) stay float32
 XFEAT_THRESHOLD = 0.05  # XFeat's own detection threshold on its keypoint heatmap
 ALIKED_THRESHOLD = 0.2  # ALIKED's own detection threshold on its score map
 
@@ -513,25 +512,6 @@ def export_graph(spec, path):
             external_data=False,
             optimize=True,
         )
-
-
-def store_weights_fp16(model):
-    """Store large float32 initializers as float16, each followed by a Cast back to float32."""
-    graph = model.graph
-    casts = []
-    for index, init in enumerate(graph.initializer):
-        if init.data_type != onnx.TensorProto.FLOAT:
-            continue
-        values = numpy_helper.to_array(init)
-        if values.size < FP16_MIN_ELEMENTS or np.abs(values).max() >= 65504:
-            continue
-        name = init.name
-        half = numpy_helper.from_array(values.astype(np.float16), name + "_fp16")
-        graph.initializer[index].CopyFrom(half)
-        casts.append(onnx.helper.make_node("Cast", [half.name], [name], to=onnx.TensorProto.FLOAT))
-    for node in reversed(casts):
-        graph.node.insert(0, node)
-    return model
 
 
 def name_dynamic_dims(model, role):

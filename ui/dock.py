@@ -199,6 +199,11 @@ class RegistrationDock(QgsDockWidget):
         for key, label in stages.enum_options("all", "GROUND"):
             self.ground.addItem(label, key)
         form.addRow(tr("Ground selection"), self.ground)
+        self.segmentation = QComboBox()
+        for key, label in stages.enum_options("all", "SEGMENTATION"):
+            if key != "onnx":    # needs model files: Processing's dialog takes them
+                self.segmentation.addItem(label, key)
+        form.addRow(tr("Markings found by"), self.segmentation)
         self.drop_poor = QCheckBox(tr("Drop matches on long lines (poor anchors)"))
         form.addRow(self.drop_poor)
         self.accept_doubtful = QCheckBox(tr("Accept a transform the verification doubts"))
@@ -280,6 +285,7 @@ class RegistrationDock(QgsDockWidget):
                 "max_offset": self.max_offset.value(),
                 "max_rotation": self.max_rotation.value(),
                 "model": self.transform_model.currentData(), "ground": self.ground.currentData(),
+                "segmentation": self.segmentation.currentData(),
                 "drop_poor": self.drop_poor.isChecked(),
                 "accept_doubtful": self.accept_doubtful.isChecked(),
                 "write_registered": self.write_registered.isChecked()}

@@ -242,6 +242,7 @@ def _segment(p, f):
     steps = []
     for sensor, source in (("ortho", p["ortho"]), ("intensity", f["intensity"])):
         steps.append(Step(alg, {"INPUT": source, "SENSOR": enum_index(alg, "SENSOR", sensor),
+                                "METHOD": enum_index(alg, "METHOD", p["segmentation"]),
                                 "OUTPUT": f[f"{sensor}_semantic"],
                                 "POLYGONS": f[f"{sensor}_markings"]},
                           tr("Segment markings ({sensor})").format(sensor=sensor),
@@ -296,6 +297,7 @@ def _register(p, f):
     params = {"ORTHO": p["ortho"], "POINTCLOUDS": p["pointclouds"],
               "OUTPUT_FOLDER": p["output_folder"],
               "GROUND": enum_index(alg, "GROUND", p["ground"]),
+              "SEGMENTATION": enum_index(alg, "SEGMENTATION", p["segmentation"]),
               "METHOD": enum_index(alg, "METHOD", method(p)), "MAX_OFFSET": p["max_offset"],
               "MAX_ROTATION": p["max_rotation"], "DROP_POOR": p["drop_poor"],
               "MODEL": enum_index(alg, "MODEL", p["model"]),

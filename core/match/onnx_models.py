@@ -107,19 +107,24 @@ def shipped_pair(preset):
     if preset not in doc.get("presets", {}):
         raise ModelError(f"the model manifest {MANIFEST} lacks the preset {preset!r}; "
                          "reinstall the plugin")
-    entries = {m["name"]: m for m in doc["models"]}
-    paths = []
-    for role in ("detector", "matcher"):
-        entry = entries[doc["presets"][preset][role]]
-        path = MODELS_DIR / entry["file"]
-        if not path.is_file():
-            raise ModelError(f"shipped {role} model {path} is missing; reinstall the plugin")
-        if _sha256(path) != entry["sha256"]:
-            raise ModelError(f"shipped {role} model {path} does not match its sha256 in "
-                             f"{MANIFEST}; the file is damaged or was replaced, reinstall "
-                             "the plugin")
-        paths.append(str(path))
-    return tuple(paths)
+    return tuple(shipped_file(doc["presets"][preset][role], role)
+                 for role in ("detector", "matcher"))
+
+
+def shipped_file(name, role):
+    """Path of the model `name` of models/manifest.json, checked against its sha256."""
+    entries = {m["name"]: m for m in _manifest().get("models", [])}
+    if name not in entries:
+        raise ModelError(f"the model manifest {MANIFEST} lacks the {role} model {name!r}; "
+                         "reinstall the plugin")
+    path = MODELS_DIR / entries[name]["file"]
+    if not path.is_file():
+        raise ModelError(f"shipped {role} model {path} is missing; reinstall the plugin")
+    if _sha256(path) != entries[name]["sha256"]:
+        raise ModelError(f"shipped {role} model {path} does not match its sha256 in "
+                         f"{MANIFEST}; the file is damaged or was replaced, reinstall "
+                         "the plugin")
+    return str(path)
 
 
 def _sha256(path):

@@ -48,6 +48,7 @@ from .rules import classify
 from .shapes import BAR_STROKE, BIG_HOLE, SHAFT_MAX, THICK_SHARE, kind
 from .standards import ARROW_MAX, DIGIT_HEIGHT, DIGIT_MAX, LINE_WIDTH
 
+CORE = 2048              # px: core of a window (about 8 MP with its halo)
 HALO_M = 8.0             # m of context around a window's core: the largest marking fits
 MIN_AREA = 0.02          # m²: smaller specks are noise
 MIN_CONTRAST = 0.3       # log ratio to the surround below which a white part is not paint
@@ -97,6 +98,7 @@ class ClassicalSegmenter:
 
     def __init__(self, cell, sensor="ortho", max_filter=0):
         self.cell = cell
+        self.core = CORE
         self.halo = int(math.ceil(HALO_M / min(cell)))
         # the rasterizer's maximum filter (3 px by default) fattens marks by a pixel a side,
         # a line's width at 10 cm cells: undone before anything is measured

@@ -23,8 +23,7 @@ from .polygons import FIELDS, PolygonCollector
 from .source import open_source
 from .windows import core_windows
 
-METHODS = ("classical", "onnx")
-CLASSICAL_CORE = 2048      # px: core of a classical window (about 8 MP with its halo)
+METHODS = ("classical", "onnx", "learned")
 LAYER = "markings"
 
 
@@ -36,13 +35,14 @@ def segment_markings(raster_path, semantic_out, polygons_out=None, *, method="cl
     semantic_out: GeoTIFF, uint8 class id per pixel (0 = background), the input's grid,
         with a colour table. polygons_out (optional): GeoPackage layer 'markings' with
         class_id, class_name, score (0..1) and area (map units²), in the input's CRS.
-    method: 'classical' (no model; see core.segment.classical) or 'onnx' (a YOLOv8/YOLO11-
-        seg export given by `model`; `class_map` JSON maps its labels; `conf` and `iou` are
-        its detection and NMS thresholds).
+    method: 'classical' (no model; see core.segment.classical), 'learned' (the shipped
+        network, core.segment.learned; `model` may name another file of its kind) or 'onnx'
+        (a YOLOv8/YOLO11-seg export given by `model`; `class_map` JSON maps its labels;
+        `conf` and `iou` are its detection and NMS thresholds).
     sensor: 'ortho', 'intensity' or 'auto' (three bands or more: ortho).
     tile, overlap: edge of the windows read and the pixels two neighbours share. Defaults:
         the model's input size and a quarter of it (onnx); a 2048 px core with 8 m of
-        context each side (classical).
+        context each side (classical); 1024 px of the network's cell with 6 m (learned).
     Returns a summary dict (sensor, method, markings, by_class, pixels_by_class, windows,
     seconds).
     """
@@ -98,6 +98,9 @@ def _segmenter(method, source, model, class_map, conf, iou):
     cell = (source.grid.dx, source.grid.dy)
     if method == "classical":
         return ClassicalSegmenter(cell, source.sensor, source.max_filter)
+    if method == "learned":
+        from .learned import LearnedSegmenter
+        return LearnedSegmenter(source, model)
     if not model:
         raise InputError("the onnx method needs a model file (a YOLOv8/YOLO11-seg ONNX export)")
     from .onnx_segmenter import OnnxSegmenter
@@ -112,7 +115,7 @@ def _window_sizes(method, segmenter, tile, overlap):
         overlap = tile // 4 if overlap is None else overlap
     else:
         overlap = 2 * segmenter.halo if overlap is None else overlap
-        tile = tile or CLASSICAL_CORE + overlap
+        tile = tile or segmenter.core + overlap
     if overlap < 0 or tile - overlap < 16:
         raise InputError(f"tile {tile} px with overlap {overlap} px leaves no core; the "
                          f"overlap must be at least 16 px smaller than the tile")

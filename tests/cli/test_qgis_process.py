@@ -23,6 +23,17 @@ def test_synthetic_scene_through_qgis_process(qgis_process, tmp_path):
         assert (folder / results[key].split("/")[-1]).stat().st_size > 0
 
 
+def test_segment_with_the_shipped_network_through_qgis_process(qgis_process, test_scene,
+                                                               tmp_path):
+    code, doc, _, err = qgis_process(
+        "--json", "run", "semreg:segmentmarkings", "--", f"INPUT={test_scene['ortho']}",
+        "METHOD=2", f"OUTPUT={tmp_path / 'sem.tif'}", f"POLYGONS={tmp_path / 'm.gpkg'}")
+    assert code == 0, err
+    counts = json.loads(doc["results"]["CLASS_COUNTS"])
+    assert counts.get("pedestrian_crossing", 0) >= 3
+    assert sum(counts.values()) == doc["results"]["N_MARKINGS"]
+
+
 def test_bad_parameter_exits_non_zero(qgis_process, tmp_path):
     code, _, _, _ = qgis_process("run", "semreg:syntheticscene", "--", "LENGTH=1",
                                  f"OUTPUT_FOLDER={tmp_path / 'x'}")

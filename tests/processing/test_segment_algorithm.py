@@ -53,3 +53,18 @@ def test_export_training_tiles(semreg_provider, test_scene, tmp_path):
     assert out["N_TILES"] == out["N_TRAIN"] + out["N_VAL"] > 0 and out["N_LABELS"] > 50
     assert Path(out["DATASET"]).read_text().startswith("# YOLO segmentation dataset")
     assert len(list((tmp_path / "ds" / "labels").rglob("*.txt"))) == out["N_TILES"]
+
+
+def test_segment_markings_with_the_shipped_network(semreg_provider, test_scene, tmp_path):
+    out = _run("segmentmarkings", {"INPUT": test_scene["ortho"], "METHOD": 2,
+                                   "OUTPUT": str(tmp_path / "sem.tif"),
+                                   "POLYGONS": str(tmp_path / "markings.gpkg")})
+    sem = QgsRasterLayer(out["OUTPUT"], "sem")
+    assert sem.isValid() and sem.extent() == QgsRasterLayer(test_scene["ortho"], "o").extent()
+    counts = json.loads(out["CLASS_COUNTS"])
+    assert counts.get("pedestrian_crossing", 0) >= 3
+    assert QgsVectorLayer(out["POLYGONS"], "m").featureCount() == out["N_MARKINGS"]
+    with pytest.raises(QgsProcessingException, match="is not a markings network"):
+        _run("segmentmarkings", {"INPUT": test_scene["ortho"], "METHOD": 2, "MODEL": MODEL,
+                                 "OUTPUT": str(tmp_path / "b.tif"),
+                                 "POLYGONS": str(tmp_path / "b.gpkg")})

@@ -24,6 +24,17 @@ def test_parameters_from_widgets(dock, test_scene, tmp_path):
     assert p["pointclouds"] == [test_scene["pointcloud"]]
     assert p["output_folder"] == str(tmp_path / "run")
     assert p["preset"] == "fast" and p["cell_size"] is None and p["control_points"] is None
+    assert p["segmentation"] == "classical"
+
+
+def test_the_markings_method_reaches_both_segmentations_and_the_full_run(dock):
+    choices = [dock.segmentation.itemData(i) for i in range(dock.segmentation.count())]
+    assert choices == ["classical", "learned"]      # onnx needs model files: not offered
+    dock.segmentation.setCurrentIndex(choices.index("learned"))
+    p = dock.parameters()
+    segment = stages.stage_steps("segment", p)
+    assert [s.params["METHOD"] for s in segment] == [2, 2]
+    assert stages.stage_steps("all", p)[0].params["SEGMENTATION"] == 2
 
 
 def test_rasterize_stage_in_background(dock, wait, tmp_path):
