@@ -56,7 +56,7 @@ class RegisterParams:
     cell_size: float = None            # default: the ortho's pixel size
     crs: str = None                    # the point clouds' CRS, when their files lack it
     ground: str = "csf"
-    segmentation: str = "classical"    # or "onnx" with models below
+    segmentation: str = "classical"    # "onnx" with models below, or "learned" (shipped)
     ortho_model: str = None
     intensity_model: str = None
     class_map: str = None

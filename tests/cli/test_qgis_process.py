@@ -34,6 +34,26 @@ def test_segment_with_the_shipped_network_through_qgis_process(qgis_process, tes
     assert sum(counts.values()) == doc["results"]["N_MARKINGS"]
 
 
+def test_register_on_the_shipped_networks_markings(qgis_process, test_scene, tmp_path):
+    """SEGMENTATION=2: both sensors' markings from the network, the rest of the chain as is;
+    against the truth as tests/core/test_pipeline.py checks the classical run."""
+    from pathlib import Path
+
+    from semantic_registration.core.synthetic.evaluate import run_errors
+
+    folder = tmp_path / "run"
+    code, doc, _, err = qgis_process(
+        "--json", "run", "semreg:register", "--", f"ORTHO={test_scene['ortho']}",
+        f"POINTCLOUDS={test_scene['pointcloud']}", f"CONTROL_POINTS={test_scene['control_points']}",
+        "SEGMENTATION=2", f"OUTPUT_FOLDER={folder}")
+    assert code == 0, err
+    assert doc["results"]["VERDICT"] == "ok"
+    manifest = json.loads((folder / "run_manifest.json").read_text())
+    assert manifest["stages"]["segment_ortho"]["method"] == "learned"
+    errors = run_errors(Path(test_scene["ortho"]).parent, folder)
+    assert errors["check"]["rmse_2d"] < 0.03 and errors["transform_max"] < 0.08
+
+
 def test_bad_parameter_exits_non_zero(qgis_process, tmp_path):
     code, _, _, _ = qgis_process("run", "semreg:syntheticscene", "--", "LENGTH=1",
                                  f"OUTPUT_FOLDER={tmp_path / 'x'}")
