@@ -31,7 +31,6 @@ import json
 import math
 import os
 import shutil
-import sys
 import time
 
 import numpy as np
@@ -88,7 +87,6 @@ def main():
 # ---------------------------------------------------------------- step 1: scenes
 
 def make_scenes(work, seeds):
-    sys.path.insert(0, os.path.join(HERE, "..", ".semreg", "plugins"))
     os.makedirs(os.path.join(work, "arrays"), exist_ok=True)
     for seed in seeds:
         out = os.path.join(work, "arrays", f"s{seed}.npz")
@@ -131,8 +129,12 @@ def _sensor_arrays(folder, raster, sensor):
     g = source.grid
     planes, valid = source.read(0, 0, g.width, g.height)
     image = model_input(planes, valid, raster_level(source), sensor)
-    grid = Grid.covering(g.bounds, CELL, g.crs_wkt)
-    image = resample(image, (grid.height, grid.width))
+    # the grid the resampled image lies on: the raster's extent in about CELL-sized cells
+    # (as learned.LearnedSegmenter resamples a window), not one snapped to multiples of CELL
+    width, height = max(1, round(g.width * g.dx / CELL)), max(1, round(g.height * g.dy / CELL))
+    grid = Grid(g.x0, g.y0, g.width * g.dx / width, g.height * g.dy / height, width, height,
+                g.crs_wkt)
+    image = resample(image, (height, width))
     truth, hidden, _, _ = truth_raster(folder, grid, sensor)
     labels = truth.astype(np.uint8)
     labels[labels == UNCLASSED] = IGNORE
@@ -150,6 +152,7 @@ def train(work, minutes, out, lr=None, resume=False):
     torch.manual_seed(0)
     torch.set_num_threads(os.cpu_count() or 2)
     data = _load(work)
+    holding = _holding(data)
     weights = _class_weights(data)
     print("class weights", np.round(weights, 2).tolist(), flush=True)
     net = _unet()
@@ -166,7 +169,7 @@ def train(work, minutes, out, lr=None, resume=False):
     while (elapsed := time.perf_counter() - start) < budget:
         for group in opt.param_groups:
             group["lr"] = lr * 0.5 * (1 + math.cos(math.pi * elapsed / budget))
-        x, y = _batch(data, rng, 12)
+        x, y = _batch(data, holding, rng, 12)
         net.train()
         x = torch.from_numpy(x).contiguous(memory_format=torch.channels_last)
         loss = loss_fn(net(x), torch.from_numpy(y).long())
@@ -208,17 +211,23 @@ def _class_weights(data):
     return np.clip((freq[0] / np.maximum(freq, 1e-9)) ** 0.25, 1.0, 5.0)
 
 
-def _batch(data, rng, n):
+def _holding(data):
+    """{class: the rasters of `data` holding it}."""
+    return {c: [d for d in data if c in d[2]]
+            for c in sorted({c for _, _, where in data for c in where})}
+
+
+def _batch(data, holding, rng, n):
     """n crops: half centred on a class drawn evenly among those present (rare arrows are
-    seen as often as lane lines), a fifth on any marking, the rest anywhere."""
-    present = sorted({c for _, _, where in data for c in where})
+    seen as often as lane lines), a fifth on any marking, the rest anywhere. `holding`:
+    _holding(data)."""
+    present = list(holding)
     xs, ys = [], []
     while len(xs) < n:
         u = rng.random()
         if u < 0.5:
             c = present[rng.integers(len(present))]
-            holding = [d for d in data if c in d[2]]
-            x, y, where = holding[rng.integers(len(holding))]
+            x, y, where = holding[c][rng.integers(len(holding[c]))]
             centre = where[c][rng.integers(len(where[c]))]
         else:
             x, y, where = data[rng.integers(len(data))]
@@ -319,9 +328,7 @@ def finish(raw, out):
     under the repository's 25 MB), the metadata core/segment/learned.py checks, and the entry
     in models/manifest.json."""
     import onnx
-
-    sys.path.insert(0, HERE)
-    from onnx_fp16 import store_weights_fp16
+    from onnx_fp16 import store_weights_fp16   # tools/, next to this script
 
     model = onnx.load(raw)
     if not any(n.op_type == "Cast" for n in model.graph.node):

@@ -19,13 +19,13 @@ import numpy as np
 from ..classes import CLASSES
 from ..errors import InputError, ModelError
 from ..match.onnx_models import load_session, shipped_file
+from .source import decimated
 
 SHIPPED = "markings-unet"   # its entry in models/manifest.json
 KIND = "semreg-markings-unet"
 INPUT, OUTPUT = "image", "logits"
 CHANNELS = 5               # three bands (an intensity raster's one, thrice), valid, sensor
 LOG_CLIP = (-3.0, 3.0)
-LEVEL_SAMPLES = 1024       # the decimated read for the level is at most this many px a side
 STRIDE = 16                # the network halves its grid four times
 HALO_M = 6.0               # m of context around a window's core: the network's reach
 MIN_AREA = 0.02            # m²: smaller pieces are specks (as the classical method's)
@@ -37,16 +37,9 @@ EXPECTED = (f"metadata semreg_model={KIND}, one input '{INPUT}' [N, {CHANNELS}, 
 
 def raster_level(source):
     """Median brightness of the raster's valid pixels, from a decimated read."""
-    g = source.grid
-    f = max(1, int(np.ceil(max(g.width, g.height) / LEVEL_SAMPLES)))
-    cols, rows = max(1, g.width // f), max(1, g.height // f)
-    planes = np.stack([source.ds.GetRasterBand(b).ReadAsArray(buf_xsize=cols, buf_ysize=rows)
-                       for b in source.bands]).astype(np.float32)
-    valid = np.all(np.isfinite(planes), axis=0)
-    for plane, nodata in zip(planes, source.nodata):
-        if nodata is not None:
-            valid &= plane != np.float32(nodata)
-    bright = planes.mean(axis=0)[valid & (planes.min(axis=0) > 0)]
+    planes, valid = decimated(source)
+    planes = planes.astype(np.float32)
+    bright = planes.mean(axis=0)[valid.all(axis=0) & (planes.min(axis=0) > 0)]
     if bright.size == 0:
         raise InputError(f"raster {source.path} holds no valid pixel brighter than 0")
     return float(np.median(bright))

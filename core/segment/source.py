@@ -15,7 +15,7 @@ from ..raster_io import open_raster, raster_grid, read_window
 from ..rasterize.enhance import max_filter_of
 
 SENSORS = ("auto", "ortho", "intensity")
-STRETCH_SAMPLES = 1024      # the decimated read for the stretch is at most this many px a side
+STRETCH_SAMPLES = 1024      # a decimated read for statistics is at most this many px a side
 STRETCH_PERCENTILES = (2.0, 98.0)
 
 
@@ -66,20 +66,30 @@ def byte_stretch(source):
     first = source.ds.GetRasterBand(source.bands[0])
     if first.DataType == gdal.GDT_Byte:
         return None
-    g = source.grid
-    f = max(1, int(np.ceil(max(g.width, g.height) / STRETCH_SAMPLES)))
-    cols, rows = max(1, g.width // f), max(1, g.height // f)
     out = []
-    for b, nodata in zip(source.bands, source.nodata):
-        sample = source.ds.GetRasterBand(b).ReadAsArray(buf_xsize=cols, buf_ysize=rows)
-        sample = sample[np.isfinite(sample)]
-        if nodata is not None:
-            sample = sample[sample != nodata]
+    planes, valid = decimated(source)
+    for b, plane, ok in zip(source.bands, planes, valid):
+        sample = plane[ok]
         if sample.size == 0:
             raise InputError(f"raster {source.path} band {b} holds no valid value")
         lo, hi = np.percentile(sample, STRETCH_PERCENTILES)
         out.append((float(lo), float(max(hi, lo + 1e-6))))
     return out
+
+
+def decimated(source):
+    """(planes in the raster's type, per-band valid masks) of a read of the whole raster
+    decimated to at most STRETCH_SAMPLES px a side: what statistics of a raster look at."""
+    g = source.grid
+    f = max(1, int(np.ceil(max(g.width, g.height) / STRETCH_SAMPLES)))
+    cols, rows = max(1, g.width // f), max(1, g.height // f)
+    planes = np.stack([source.ds.GetRasterBand(b).ReadAsArray(buf_xsize=cols, buf_ysize=rows)
+                       for b in source.bands])
+    valid = np.isfinite(planes)
+    for ok, plane, nodata in zip(valid, planes, source.nodata):
+        if nodata is not None:
+            ok &= plane != nodata
+    return planes, valid
 
 
 def to_rgb8(planes, valid, stretch):
