@@ -57,15 +57,15 @@ def decide(kept, alignment, sides, *, model, refine=True, coverage=None, cell=No
     times them and reports their progress).
     """
     refinable = bool(refine and sides and alignment)
-    tries = []
+    tries, rivals = [], {}   # rivals: the hypotheses refined so far, for both verifications
     if too_few is None:
         fit = stage("estimate", 0.02, lambda p: fit_transform(kept.src, kept.dst, model))
         tries.append(_refined_try(MATCHES, fit, kept, alignment, sides, coverage, cell,
-                                  refine and sides, stage, ""))
+                                  refine and sides, stage, "", rivals))
     if refinable and (not tries or tries[0].verification["verdict"] != OK):
         start = alignment_fit(alignment, kept, model)
         alone = _refined_try(ALIGNMENT, start, kept, alignment, sides, coverage, cell, True,
-                             stage, "_alignment")
+                             stage, "_alignment", rivals)
         if alone.refinement["applied"]:
             tries.append(alone)
         elif too_few:
@@ -80,7 +80,8 @@ def decide(kept, alignment, sides, *, model, refine=True, coverage=None, cell=No
     return chosen
 
 
-def _refined_try(source, fit, kept, alignment, sides, coverage, cell, refine, stage, suffix):
+def _refined_try(source, fit, kept, alignment, sides, coverage, cell, refine, stage, suffix,
+                 rivals):
     refinement = {"applied": False, "note": "turned off" if sides else
                   "no semantic rasters given"}
     if refine:
@@ -88,7 +89,8 @@ def _refined_try(source, fit, kept, alignment, sides, coverage, cell, refine, st
             fit, kept, *sides, coverage=coverage, cell=cell,
             search=alignment.search if alignment else None, progress=p))
     rival = alignment and sides and rival_refiner(fit, kept, *sides, coverage=coverage,
-                                                  cell=cell, search=alignment.search)
+                                                  cell=cell, search=alignment.search,
+                                                  done=rivals)
     verification = stage("verify" + suffix, 0.01, lambda p: verify(
         fit.transform, alignment, kept, refinement if sides else None, rival, source))
     if source == MATCHES or not refinement["applied"]:

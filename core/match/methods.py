@@ -13,7 +13,7 @@ CONCURRENT_DETECTIONS = {"xfeat_lighterglue": 2}   # a window pair's two images 
                            # XFeat detection at 1024² needs 0.3 GB; ALIKED's 1.8-4 GB: one)
 
 
-def make_method(name, detector_model=None, matcher_model=None, threads=2, max_keypoints=None):
+def make_method(name, detector_model=None, matcher_model=None, threads=None, max_keypoints=None):
     """A method object with detect(image) and pair(f0, f1) (see features.py).
 
     max_keypoints: the strongest keypoints kept per image (None: the method's default).

@@ -49,6 +49,7 @@ from pathlib import Path
 import numpy as np
 
 from ..errors import ModelError
+from .. import threads as stage_threads
 from ..threads import in_order
 from .features import NO_PAIRS, Features
 
@@ -69,10 +70,13 @@ _SESSIONS = {}
 _HASHES = {}
 
 
-def load_session(path, role, threads=2):
-    """The (cached) InferenceSession of a model file; ModelError when ORT cannot load it."""
+def load_session(path, role, threads=None):
+    """The (cached) InferenceSession of a model file; ModelError when ORT cannot load it.
+    threads: intra-op threads, by default the stages' own count (core/threads.py: one in a
+    worker of a local Dask cluster, which has a worker per core)."""
     import onnxruntime as ort  # lazy: only the learned methods need it
 
+    threads = threads or stage_threads.THREADS
     path = os.path.realpath(path)
     if not os.path.isfile(path):
         raise ModelError(f"{role} model {path} does not exist")
@@ -175,7 +179,7 @@ def _check_io(session, path, role, inputs, outputs, optional, expected):
 
 
 class OnnxDetector:
-    def __init__(self, path, threads=2, max_keypoints=None):
+    def __init__(self, path, threads=None, max_keypoints=None):
         self.path, self.max_keypoints = path, max_keypoints
         self.session = load_session(path, "detector", threads)
         inputs, outputs = _check_io(self.session, path, "detector", DETECTOR_INPUTS,
@@ -211,7 +215,7 @@ class OnnxDetector:
 
 
 class OnnxMatcher:
-    def __init__(self, path, threads=2):
+    def __init__(self, path, threads=None):
         self.path = path
         self.session = load_session(path, "matcher", threads)
         names = {o.name for o in self.session.get_outputs()}
@@ -268,9 +272,10 @@ class OnnxMethod:
     """
     rotation_invariant = False
 
-    def __init__(self, name, detector_path, matcher_path, threads=2, max_keypoints=None,
+    def __init__(self, name, detector_path, matcher_path, threads=None, max_keypoints=None,
                  concurrent=1):
         self.name = name
+        threads = threads or stage_threads.THREADS
         self.detector = OnnxDetector(detector_path, threads, max_keypoints)
         self.matcher = OnnxMatcher(matcher_path, threads)
         _check_pair(self.detector, self.matcher)

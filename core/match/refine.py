@@ -128,23 +128,28 @@ def _refit_on_windows(fit, matches, sides, windows, progress, max_shift=MAX_SHIF
 
 
 def rival_refiner(fit, matches, reference_semantic, target_semantic, *, coverage=None,
-                  cell=None, search):
+                  cell=None, search, done=None):
     """A Rival for the verification: called with an Affine, it gives (WindowPairs, refined
     Affine), the hypothesis refined as a rescued fit is (polished on the whole overlap, then
     window by window with the longer reach), so hypotheses can be weighed by the windows
     that align under each; the pairs are those of the last round, none when the windows did
-    not refine it. Each hypothesis is refined once however often it is asked for."""
+    not refine it. Each hypothesis is refined once however often it is asked for; `done`, a
+    dict, keeps them for other Rivals of the same matches and rasters (the search's
+    hypotheses are weighed again when another transform is verified)."""
     return Rival(fit, matches, (reference_semantic, target_semantic),
-                 dict(coverage=coverage, cell=cell, window=WINDOW), search)
+                 dict(coverage=coverage, cell=cell, window=WINDOW), search,
+                 {} if done is None else done)
 
 
 class Rival:
-    def __init__(self, fit, matches, sides, windows, search):
+    def __init__(self, fit, matches, sides, windows, search, done):
         self.fit, self.matches, self.sides = fit, matches, sides
-        self.windows, self.search, self.done = windows, search, {}
+        self.windows, self.search, self.done = windows, search, done
 
     def __call__(self, transform):
-        key = (transform.a, transform.b, transform.c, transform.d, transform.e, transform.f)
+        # the fit's model settings are all of it a refinement depends on besides the transform
+        key = (transform.a, transform.b, transform.c, transform.d, transform.e, transform.f,
+               self.fit.model, bool(self.fit.selection))
         if key not in self.done:     # the verification asks for the transform's own more than once
             self.done[key] = self._refined(transform)
         return self.done[key]

@@ -34,7 +34,7 @@ def match_features(reference, target, *, reference_semantic=None, target_semanti
                    method="xfeat_lighterglue", match_on="semantic", cell_size=None,
                    window=1024, overlap=128, max_offset=3.0, max_rotation=30.0,
                    alignment=None, consistency=None, min_marking_share=0.002, min_score=0.1,
-                   max_keypoints=None, detector_model=None, matcher_model=None, threads=2,
+                   max_keypoints=None, detector_model=None, matcher_model=None, threads=None,
                    progress=NO_PROGRESS):
     """Match the target raster (point-cloud intensity) to the reference raster (ortho).
 
@@ -64,7 +64,7 @@ def match_features(reference, target, *, reference_semantic=None, target_semanti
     max_keypoints: strongest keypoints kept per image (None: the method's default, 1536 for
         the learned methods, 4096 for SIFT); fewer is faster (the learned matchers' cost grows
         with the square).
-    threads: onnxruntime intra-op threads.
+    threads: onnxruntime intra-op threads (None: the stages' own count, core/threads.py).
     Returns (Matches, summary): the summary holds the common cell and grid, windows planned,
     matched and skipped, the alignment (target → reference, counter-clockwise positive) and
     its search, matches dropped by reason, mean keypoints per image, and seconds (total,

@@ -11,13 +11,13 @@ import os
 
 import numpy as np
 
+from .. import threads
 from ..errors import InputError, ModelError
 
 INPUT = "images"
 OUTPUTS = ("output0", "output1")
 N_COEFFS = 32
 DEFAULT_IMGSZ = 640
-THREADS = 2
 EXPECTED = ("one input 'images' [1, 3, H, W] and outputs 'output0' [1, 4 + classes + 32, N] "
             "and 'output1' [1, 32, H/4, W/4] (a YOLOv8/YOLO11-seg ONNX export, nms=False)")
 
@@ -59,7 +59,7 @@ def _session(path):
         raise InputError("the onnx method needs the onnxruntime package; install it in the "
                          "plugin's Python environment") from None
     opts = ort.SessionOptions()
-    opts.intra_op_num_threads = THREADS
+    opts.intra_op_num_threads = threads.THREADS   # one in a Dask worker: a worker per core
     opts.log_severity_level = 3
     try:
         return ort.InferenceSession(path, opts, providers=["CPUExecutionProvider"])

@@ -118,3 +118,17 @@ def test_a_shipped_file_that_differs_from_the_manifest_is_refused(tmp_path, monk
     monkeypatch.setattr(onnx_models, "MANIFEST", folder / "manifest.json")
     with pytest.raises(ModelError, match="xfeat_detector.onnx does not match its sha256"):
         onnx_models.shipped_pair("fast")
+
+
+def test_sessions_run_on_the_stages_thread_count(monkeypatch):
+    """A worker of a local Dask cluster has one core (engine._one_thread sets the stages'
+    count to 1): its onnxruntime sessions then run one thread too, not two beside another
+    worker's two; elsewhere they take both cores."""
+    from semantic_registration.core import threads
+    from semantic_registration.core.match.methods import make_method
+
+    for count in (1, 2):
+        monkeypatch.setattr(threads, "THREADS", count)
+        method = make_method("xfeat_lighterglue")
+        for session in (method.detector.session, method.matcher.session):
+            assert session.get_session_options().intra_op_num_threads == count

@@ -4,6 +4,8 @@ repeated pattern or a wrong rotation fails, a pattern that only repeats is not t
 The semantic rasters are the scene's truth markings burnt on each grid (tests/core/
 match_scenes.py), so these tests measure alignment and verification apart from segmentation.
 """
+from dataclasses import replace
+
 import numpy as np
 import pytest
 from shapely.geometry import box
@@ -14,7 +16,7 @@ from semantic_registration.core.matches import Matches
 from semantic_registration.core.synthetic.scene import SceneParams
 from semantic_registration.core.transform import Affine
 from semantic_registration.core.estimate import fit_transform
-from semantic_registration.core.match.refine import refine_fit, rival_refiner
+from semantic_registration.core.match.refine import alignment_fit, refine_fit, rival_refiner
 from semantic_registration.core.decide import decide
 from semantic_registration.core.verify import (DECISIVE, FAILED, OK, RIVAL_SHARE, _judge,
                                                _only, require_accepted, verify)
@@ -160,6 +162,29 @@ def test_a_hypothesis_off_aligns_few_windows_of_its_own(pair, alignment):
     far, stayed = rival(Affine(e=1.7, f=0.6).compose(truth))
     assert _worst(stayed, truth, pair) > 0.5
     assert _only(right, far) >= 6 and _only(far, right) <= RIVAL_SHARE * _only(right, far)
+
+
+def test_both_verifications_of_a_run_refine_each_hypothesis_once(pair, alignment):
+    """When the matches' transform is not accepted the alignment's is verified too, and both
+    weigh the search's hypotheses: a hypothesis is refined once for both (decide shares the
+    refinements), which is right because the refinement depends on the hypothesis and the
+    model alone, not on the fit a Rival was made from; another model refines it anew."""
+    truth = pair["truth_affine"]
+    matches = _matches(truth, pair)
+    sides = (pair["ortho_semantic"], pair["intensity_semantic"])
+    kw = dict(coverage=pair["intensity"], search=alignment.search)
+    start = alignment_fit(alignment, matches, "auto")
+    other_fit = replace(start, transform=Affine(e=0.3).compose(truth))
+    done = {}
+    hypothesis = Affine(e=0.9).compose(truth)
+    refined = rival_refiner(start, matches, *sides, **kw, done=done)(hypothesis)
+    assert rival_refiner(other_fit, matches, *sides, **kw, done=done)(hypothesis) is refined
+    alone = rival_refiner(other_fit, matches, *sides, **kw)(hypothesis)
+    assert alone[1] == refined[1]
+    assert len(alone[0].dst) == len(refined[0].dst) > 0
+    rival_refiner(alignment_fit(alignment, matches, "affine"), matches, *sides, **kw,
+                  done=done)(hypothesis)
+    assert len(done) == 2
 
 
 def test_a_transform_off_at_one_end_shows_displaced_paint(pair, alignment):
