@@ -100,7 +100,7 @@ def _dask(fn, specs, workers, scheduler, progress, on_result):
 
 def _one_thread():
     """A local cluster has a worker per core: OpenCV's pool and the stages' own threads
-    (core/threads.py) would oversubscribe them."""
+    (core/threads.py, whose count onnxruntime's sessions take too) would oversubscribe them."""
     import cv2
 
     from .. import threads
