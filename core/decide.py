@@ -84,15 +84,17 @@ def _refined_try(source, fit, kept, alignment, sides, coverage, cell, refine, st
                  rivals):
     refinement = {"applied": False, "note": "turned off" if sides else
                   "no semantic rasters given"}
+    windows = None
     if refine:
-        fit, refinement = stage("refine" + suffix, 0.03, lambda p: refine_fit(
+        fit, refinement, windows = stage("refine" + suffix, 0.03, lambda p: refine_fit(
             fit, kept, *sides, coverage=coverage, cell=cell,
             search=alignment.search if alignment else None, progress=p))
     rival = alignment and sides and rival_refiner(fit, kept, *sides, coverage=coverage,
                                                   cell=cell, search=alignment.search,
                                                   done=rivals)
     verification = stage("verify" + suffix, 0.01, lambda p: verify(
-        fit.transform, alignment, kept, refinement if sides else None, rival, source))
+        fit.transform, alignment, kept, refinement if sides else None, rival, source,
+        windows))
     if source == MATCHES or not refinement["applied"]:
         return Decision(fit, refinement, verification, kept)
     # no matches back it: the products list the windows it stands on

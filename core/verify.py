@@ -52,7 +52,8 @@ RIVAL_SHARE = 0.5         # windows only the alternative aligns, of the transfor
 MIN_RIVAL_WINDOWS = 6     # … when the transform alone aligns at least this many
 
 
-def verify(transform, alignment, kept, refinement=None, rival=None, source=MATCHES):
+def verify(transform, alignment, kept, refinement=None, rival=None, source=MATCHES,
+           windows=None):
     """The verification block of the transform JSON for `transform` (target → reference).
 
     alignment: the overlap.Alignment of the run, or None where no markings could be compared
@@ -62,7 +63,9 @@ def verify(transform, alignment, kept, refinement=None, rival=None, source=MATCH
     alternative would make the verdict doubtful or failed. source: MATCHES when the
     transform was fitted on the kept matches, ALIGNMENT when it was refined from the
     whole-overlap alignment alone (then the windows must tell it apart from every other
-    hypothesis of the search: nothing else backs it).
+    hypothesis of the search: nothing else backs it). windows: the WindowPairs the
+    refinement ended on, the windows that align under the transform; without them (or
+    when the windows test runs) the rival refines the transform to find them.
     """
     if alignment is None:
         return {"verdict": DOUBTFUL, "reasons": [
@@ -78,7 +81,7 @@ def verify(transform, alignment, kept, refinement=None, rival=None, source=MATCH
     labels = _marking_labels(search)
     refined = bool(refinement and refinement.get("applied"))
     test_needed = _ambiguous(ambiguity) or source == ALIGNMENT
-    mine = rival(transform) if rival and (refined or test_needed) else None
+    mine = _own_windows(transform, rival, windows, refined, test_needed)
     windows_test = _windows_test(rival, alignment, mine) if mine and test_needed else None
     if ambiguity and windows_test:
         ambiguity["windows"] = windows_test
@@ -216,6 +219,18 @@ def _at_prior_edge(alignment):
     if abs(best.angle) > s.max_rotation + s.fine_step:
         edges.append(f"a rotation of {best.angle:.2f}° for ±{s.max_rotation:g}°")
     return " and ".join(edges)
+
+
+def _own_windows(transform, rival, windows, refined, test_needed):
+    """(WindowPairs that align under the transform, the transform as refined), or None.
+    The windows test refines the transform as it refines each hypothesis, so the two
+    compare alike; otherwise the refinement's last windows already are the ones that align
+    under it."""
+    if not rival or not (refined or test_needed):
+        return None
+    if test_needed or windows is None:
+        return rival(transform)
+    return windows, transform
 
 
 def _ambiguity(alignment, at_best):

@@ -64,7 +64,9 @@ ECC_CRITERIA = (cv2.TERM_CRITERIA_EPS | cv2.TERM_CRITERIA_COUNT, 50, 1e-4)
 
 def refine_fit(fit, matches, reference_semantic, target_semantic, *, coverage=None,
                cell=None, window=WINDOW, search=None, progress=NO_PROGRESS):
-    """(Fit, summary): `fit` (of `matches`) refined on the semantic rasters.
+    """(Fit, summary, WindowPairs): `fit` (of `matches`) refined on the semantic rasters,
+    and the windows of its last round (those that align under the refined fit, which the
+    verification counts).
 
     The returned fit's transform comes from the window pairs, in the fit's model (with `auto`,
     see _fit_windows), as do its standard errors and sigma0; its residuals are those of
@@ -78,18 +80,18 @@ def refine_fit(fit, matches, reference_semantic, target_semantic, *, coverage=No
     """
     windows = dict(coverage=coverage, cell=cell, window=window)
     sides = (reference_semantic, target_semantic)
-    refined, summary, _ = _refit_on_windows(fit, matches, sides, windows, progress)
+    refined, summary, pairs = _refit_on_windows(fit, matches, sides, windows, progress)
     if summary["applied"] or search is None:
-        return refined, summary
+        return refined, summary, pairs
     polished = _polished(fit, matches, search)
     if polished is fit:
-        return refined, summary
-    again, tried, _ = _refit_on_windows(polished, matches, sides, windows, progress,
-                                     RESCUE_SHIFT, RESCUE_WINDOWS)
+        return refined, summary, pairs
+    again, tried, pairs = _refit_on_windows(polished, matches, sides, windows, progress,
+                                            RESCUE_SHIFT, RESCUE_WINDOWS)
     if not tried["applied"]:
         tried["note"] = (f"{tried['aligned']} windows aligned (at least {RESCUE_WINDOWS} "
                          "needed): the fit polished on the whole overlap is kept")
-    return again, {**tried, "polished": True}
+    return again, {**tried, "polished": True}, pairs
 
 
 def _refit_on_windows(fit, matches, sides, windows, progress, max_shift=MAX_SHIFT,

@@ -67,8 +67,8 @@ def test_a_slightly_wrong_fit_is_pulled_onto_the_truth(pair):
     wrong = Affine.similarity(1.001, 0.05, 0.03, -0.02, about=centre).compose(truth)
     matches = _matches_of(wrong, pair)
     fit = fit_transform(matches.src, matches.dst, "auto")
-    refined, summary = refine_fit(fit, matches, pair["ortho_semantic"],
-                                  pair["intensity_semantic"])
+    refined, summary, _ = refine_fit(fit, matches, pair["ortho_semantic"],
+                                     pair["intensity_semantic"])
     assert summary["applied"] and summary["aligned"] >= MIN_WINDOWS
     # `auto`: the windows' affine, drawn towards the similarity; the matches' choice is kept
     assert refined.model == "affine" and "refined" in refined.selection
@@ -102,7 +102,7 @@ def test_an_affine_truth_is_found_not_its_similarity(tmp_path):
     matches = _matches_of(Affine(e=0.02, f=-0.01).compose(truth), p)
     similar = fit_transform(matches.src, matches.dst, "similarity")
     fit = fit_transform(matches.src, matches.dst, "auto")
-    refined, summary = refine_fit(fit, matches, p["ortho_semantic"], p["intensity_semantic"])
+    refined, summary, _ = refine_fit(fit, matches, p["ortho_semantic"], p["intensity_semantic"])
     assert summary["applied"]
     assert _error(refined.transform, truth, probe) < 0.5 * _error(similar.transform, truth, probe)
 
@@ -112,8 +112,8 @@ def test_a_wrong_fit_is_flagged_then_refused(pair):
     truth = pair["truth_affine"]
     matches = _matches_of(far.compose(truth), pair)
     fit = fit_transform(matches.src, matches.dst, "similarity")
-    refined, summary = refine_fit(fit, matches, pair["ortho_semantic"],
-                                  pair["intensity_semantic"])
+    refined, summary, _ = refine_fit(fit, matches, pair["ortho_semantic"],
+                                     pair["intensity_semantic"])
     assert refined.transform == fit.transform and not summary["applied"]
     assert "kept" in summary["note"] and summary["with_markings"] >= MIN_WINDOWS
     assert any("do not meet under the fitted transform" in w for w in refined.warnings)
@@ -130,6 +130,6 @@ def test_too_few_marked_windows_keep_the_fit_quietly(pair):
     truth = pair["truth_affine"]
     matches = _matches_of(truth, pair)
     fit = fit_transform(matches.src, matches.dst, "similarity")
-    refined, summary = refine_fit(fit, matches, pair["ortho_semantic"],
-                                  pair["intensity_semantic"], window=60.0)
+    refined, summary, _ = refine_fit(fit, matches, pair["ortho_semantic"],
+                                     pair["intensity_semantic"], window=60.0)
     assert refined is fit and not summary["applied"] and summary["with_markings"] < MIN_WINDOWS

@@ -79,6 +79,26 @@ def test_the_truth_is_verified_ok(pair, alignment):
     require_accepted(v, accept_doubtful=False)
 
 
+def test_a_refined_fit_is_verified_on_the_windows_its_refinement_ended_on(pair, alignment):
+    """Unambiguous, a transform refined on the windows is verified on the windows of the
+    refinement's last round, which are those that align under it: nothing is refined again
+    (the windows test, which refines it as it refines each hypothesis, is not needed)."""
+    truth = pair["truth_affine"]
+    matches = _matches(truth, pair)
+    sides = (pair["ortho_semantic"], pair["intensity_semantic"])
+    fit, summary, windows = refine_fit(fit_transform(matches.src, matches.dst, "auto"),
+                                       matches, *sides, coverage=pair["intensity"],
+                                       search=alignment.search)
+    done = {}
+    rival = rival_refiner(fit, matches, *sides, coverage=pair["intensity"],
+                          search=alignment.search, done=done)
+    v = verify(fit.transform, alignment, matches, summary, rival, windows=windows)
+    assert v["verdict"] == OK and v["windows_test"] is None, v["reasons"]
+    assert v["window_support"]["windows"] == summary["aligned"] == len(windows.dst) >= 6
+    assert v["window_support"]["markings"] >= 2 and not done
+    assert v["areas"]["with_markings"] == summary["with_markings"]
+
+
 @pytest.mark.parametrize("by_group, as_paint, poor", [(0.2, 0.45, False), (0.45, 0.2, False),
                                                      (0.25, 0.2, True)])
 def test_markings_agree_poorly_only_by_group_and_as_paint(pair, alignment, by_group, as_paint,
@@ -138,8 +158,8 @@ def test_a_pattern_that_only_repeats_is_not_trusted(pair, tmp_path):
     assert v["ambiguity"]["ratio"] > 0.85 and "repeat" in " ".join(v["reasons"])
     # refined on the windows, the period-off alternative aligns the stripes' windows as well:
     # the windows cannot tell the repeats apart either
-    fit, summary = refine_fit(fit_transform(matches.src, matches.dst, "auto"), matches, ref,
-                              tgt, coverage=pair["intensity"], search=found.search)
+    fit, summary, _ = refine_fit(fit_transform(matches.src, matches.dst, "auto"), matches,
+                                 ref, tgt, coverage=pair["intensity"], search=found.search)
     rival = rival_refiner(fit, matches, ref, tgt, coverage=pair["intensity"],
                           search=found.search)
     v = verify(fit.transform, found, matches, summary, rival)
