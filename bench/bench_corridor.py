@@ -75,7 +75,7 @@ def _run(scene, length, workers, args):
     from semantic_registration.core.corridor.correction import read_corridor_json
     from semantic_registration.core.corridor.run import CorridorRunParams, register_corridor
 
-    folder = os.path.join(args.cache, f"run_{length:g}_{workers}")
+    folder = os.path.join(args.cache, f"run_{args.seed}_{length:g}_{workers}")
     shutil.rmtree(folder, ignore_errors=True)
     load = os.getloadavg()[0]
     t = time.perf_counter()

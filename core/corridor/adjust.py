@@ -135,6 +135,8 @@ def _meta(result, trusted, why, gap):
             "gap_to_trusted": gap, "kept_matches": result.get("kept"),
             "windows": len((result.get("windows") or {}).get("src", [])) if trusted else 0,
             "rmse_2d": result.get("rmse_2d")}
+    if result.get("guide"):      # a second try within its neighbours' prior (guide.py)
+        meta["guided_by"] = result["guide"]["between"]
     if not trusted:
         meta["reason"] = why
     return meta

@@ -26,10 +26,11 @@ class Extract:
     centre: float       # mean parameter value of its points (where its knot goes)
 
 
-def extract_points(segment, parameter, path, out, reprojection=None):
+def extract_points(segment, parameter, path, out, reprojection=None, move=None):
     """Write the points of `segment` (parameter in [lo, hi)) to `out`; returns an Extract.
     With a `reprojection` that moves them (core/rasterize/reproject.py), `out` holds them in
-    its target CRS (the ortho's), and the bounds are there."""
+    its target CRS (the ortho's), and the bounds are there. An Affine `move` then moves them
+    within that CRS (after their parameter is taken, so the segment keeps its points)."""
     moving = reprojection is not None and not reprojection.identity
     writer, n, total = None, 0, 0.0
     lo_xy, hi_xy = np.full(2, np.inf), np.full(2, -np.inf)
@@ -50,14 +51,16 @@ def extract_points(segment, parameter, path, out, reprojection=None):
                         if writer is None:
                             writer = laspy.open(tmp, mode="w", header=header,
                                                 do_compress=out.lower().endswith(".laz"))
-                        kept = pts[keep]
-                        if moving:
-                            kept = moved_points(kept, writer.header, x[keep], y[keep])
+                        kept, kx, ky = pts[keep], x[keep], y[keep]
+                        if move is not None:
+                            kx, ky = move.apply(kx, ky)
+                        if moving or move is not None:
+                            kept = moved_points(kept, writer.header, kx, ky)
                         writer.write_points(kept)
                         n += int(keep.sum())
                         total += float(t[keep].sum())
-                        lo_xy = np.minimum(lo_xy, (x[keep].min(), y[keep].min()))
-                        hi_xy = np.maximum(hi_xy, (x[keep].max(), y[keep].max()))
+                        lo_xy = np.minimum(lo_xy, (kx.min(), ky.min()))
+                        hi_xy = np.maximum(hi_xy, (kx.max(), ky.max()))
         finally:
             if writer is not None:
                 writer.close()

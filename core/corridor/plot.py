@@ -6,6 +6,7 @@ import numpy as np
 
 from ..atomic import write_text
 from .correction import KEYS
+from .guide import placed_by
 
 COLOURS = {"x": "#1f77b4", "y": "#2ca02c"}
 
@@ -72,6 +73,15 @@ def _edge(knot):
     return f" ({knot['edge']})" if "edge" in knot else ""
 
 
+def _note(knot):
+    """Why a knot is bridged, or how a guided segment was registered."""
+    if knot.get("reason"):
+        return str(knot["reason"])
+    if knot.get("guided_by"):
+        return f"registered on a second try, near {placed_by(knot['guided_by'])}"
+    return ""
+
+
 def write_corridor_report(path, corridor, results):
     """An HTML page: the drift plot and a table of the segments."""
     rows = drift_points(corridor, results)
@@ -79,12 +89,12 @@ def write_corridor_report(path, corridor, results):
         f"<tr><td>{k['segment']}{_edge(k)}</td><td>{t:.2f}</td><td>{html.escape(str(k['status']))}</td>"
         f"<td>{html.escape(str(k['verdict']))}</td><td>{'yes' if k['bridged'] else ''}</td>"
         f"<td>{dx * 100:.1f}</td><td>{dy * 100:.1f}</td>"
-        f"<td>{html.escape(str(k.get('reason', '')))[:300]}</td></tr>"
+        f"<td>{html.escape(_note(k))[:300]}</td></tr>"
         for (t, dx, dy, *_), k in zip(rows, corridor.knots))
     write_text(path, "<!DOCTYPE html><html><head><meta charset='utf-8'><title>Corridor "
                "correction</title></head><body><h1>Corridor correction</h1>"
                f"<h2>Drift along the drive</h2>{drift_svg(rows)}<h2>Segments</h2><table "
                "border='1'><tr><th>segment</th><th>knot (s)</th><th>status</th><th>verdict"
-               "</th><th>bridged</th><th>dx (cm)</th><th>dy (cm)</th><th>reason</th></tr>"
+               "</th><th>bridged</th><th>dx (cm)</th><th>dy (cm)</th><th>note</th></tr>"
                f"{body}</table></body></html>")
 

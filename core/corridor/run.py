@@ -9,6 +9,7 @@ same folder with the same inputs and segmentation reuses the plan and skips fini
 segments (registered, or refused by the data: both are answers); what a killed run left
 half-written (hidden `.*.part*` files) is cleared first.
 """
+import contextlib
 import glob
 import json
 import os
@@ -16,17 +17,18 @@ import time
 from dataclasses import asdict, dataclass, field
 
 from ..atomic import check_not_input, write_json
-from ..errors import InputError
+from ..errors import InputError, RefusedError
 from ..pipeline import RegisterParams, _crs_name, ortho_grid   # the chain's own CRS rules
 from ..progress import NO_PROGRESS
 from ..rasterize.reproject import to_ortho
 from .adjust import MAX_JUMP, build_corridor
 from .correction import write_corridor_json
 from .engine import run_tasks
+from .guide import GUIDED, guide_specs, merged
 from .plan import Plan, plan_segments
 from .plot import write_corridor_report
 from .shift_field import check_settings as check_shift_settings, write_shift_field
-from .task import read_result, run_segment, segment_spec
+from .task import RESULT, read_result, run_segment, segment_spec
 
 FILES = {"manifest": "corridor_manifest.json", "corridor": "corridor.json",
          "segments": "segments.json", "report": "corridor_report.html",
@@ -78,15 +80,17 @@ def register_corridor(ortho, pointclouds, folder, params=None, progress=NO_PROGR
     todo = [s for s in specs if not _finished(s["folder"])]
     manifest["skipped"] = len(specs) - len(todo)
 
-    def record(result):
-        manifest["segments"][result["index"]] = _entry(result)
+    def record(result, book="segments"):
+        manifest.setdefault(book, {})[result["index"]] = _entry(result)
         write_json(paths["manifest"], manifest, default=str)
         if log:
             log(_line(result))
 
     _, manifest["engine"] = run_tasks(run_segment, todo, params.engine, params.workers,
-                                      params.scheduler, progress.sub(0.05, 0.96), record)
+                                      params.scheduler, progress.sub(0.05, 0.85), record)
     results = [read_result(s["folder"]) or _missing(s, manifest) for s in specs]
+    results = _second_try(results, specs, plan, _crs_name(grid.crs_wkt), params, manifest,
+                          progress.sub(0.85, 0.96), record)
     write_json(paths["segments"], results, default=str)
     corridor = build_corridor(results, _crs_name(grid.crs_wkt), plan.parameter, plan.path,
                               plan.track, params.accept_doubtful, params.max_jump)
@@ -100,6 +104,28 @@ def register_corridor(ortho, pointclouds, folder, params=None, progress=NO_PROGR
     write_json(paths["manifest"], manifest, default=str)
     progress.set(1.0)
     return paths, manifest
+
+
+def _second_try(results, specs, plan, crs, params, manifest, progress, record):
+    """The results after the guided second try (core/corridor/guide.py) of the segments
+    their verification refused between trusted neighbours."""
+    try:
+        first = build_corridor(results, crs, plan.parameter, plan.path, plan.track,
+                               params.accept_doubtful, params.max_jump)
+    except RefusedError:         # nothing trusted to guide by: build_corridor says so later
+        return results
+    second = guide_specs(results, specs, first)
+    # a second try answers for its guide, which first tries run again since may have moved
+    todo = [s for s in second if not _finished(s["folder"])
+            or read_result(s["folder"]).get("guide") != s["guide"]]
+    for spec in todo:      # an answer to another guide must not stand in for a failed task
+        with contextlib.suppress(FileNotFoundError):
+            os.remove(os.path.join(spec["folder"], RESULT))
+    manifest["guided_skipped"] = len(second) - len(todo)
+    run_tasks(run_segment, todo, params.engine, params.workers, params.scheduler, progress,
+              lambda result: record(result, GUIDED))
+    return merged(results, [read_result(s["folder"]) or _missing(s, manifest, GUIDED)
+                            for s in second])
 
 
 def _manifest_start(path, ortho, grid, pointclouds, params, reprojection, progress):
@@ -130,14 +156,16 @@ def _read(path):
             doc = json.load(fh)
     except (OSError, ValueError):
         return None
-    doc["segments"] = {int(k): v for k, v in doc.get("segments", {}).items()}
+    for book in ("segments", GUIDED):
+        doc[book] = {int(k): v for k, v in doc.get(book, {}).items()}
     return doc
 
 
 def _forget_segments(folder):
     """Results of another plan must not pass for finished segments of this one."""
-    for result in glob.glob(os.path.join(folder, "segment_*", "segment.json")):
-        os.remove(result)
+    for pattern in (("segment_*", "segment.json"), ("segment_*", GUIDED, "segment.json")):
+        for result in glob.glob(os.path.join(folder, *pattern)):
+            os.remove(result)
 
 
 def _finished(seg_folder):
@@ -156,19 +184,22 @@ def _entry(result):
 
 def _line(result):
     """One line on a finished segment, for the user."""
-    head = f"segment {result['index']}: {result.get('status')}, verdict {result.get('verdict')}"
+    again = " (second try, guided by its neighbours)" if result.get("guide") else ""
+    head = (f"segment {result['index']}{again}: {result.get('status')}, verdict "
+            f"{result.get('verdict')}")
     if result.get("status") == "ok":
         return f"{head}, {result.get('kept')} kept matches, {result.get('seconds')} s"
     return f"{head}: {str(result.get('reason', ''))[:300]}"
 
 
-def _missing(spec, manifest):
+def _missing(spec, manifest, book="segments"):
     """A segment without a result file: its task failed twice (the manifest says why)."""
     seg = spec["segment"]
-    entry = manifest["segments"].get(seg["index"], {})
+    entry = manifest.get(book, {}).get(seg["index"], {})
+    guide = {"guide": spec["guide"]} if spec.get("guide") else {}
     return {"index": seg["index"], "lo": seg["lo"], "hi": seg["hi"], "folder": spec["folder"],
             "status": entry.get("status", "error"), "verdict": "error",
-            "reason": entry.get("reason", "no result")}
+            "reason": entry.get("reason", "no result"), **guide}
 
 
 def _clear_partial(folder):

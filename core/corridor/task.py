@@ -11,6 +11,8 @@ import os
 import resource
 import time
 
+import numpy as np
+
 from ..atomic import write_json
 from ..errors import Cancelled, SemregError
 from ..match.refine import window_pairs
@@ -19,6 +21,7 @@ from ..rasterize.reproject import Reprojection
 from ..transform import read_transform_json
 from .correction import KEYS
 from .extract import cut_ortho, extract_points
+from .guide import guide_affine
 from .plan import Segment
 
 RESULT = "segment.json"
@@ -40,12 +43,15 @@ def run_segment(spec):
     os.makedirs(folder, exist_ok=True)
     laz, window = os.path.join(folder, "points.laz"), os.path.join(folder, "ortho_window.tif")
     result = {"index": segment.index, "lo": segment.lo, "hi": segment.hi, "folder": folder}
+    if spec.get("guide"):
+        result["guide"] = spec["guide"]
+    move = guide_affine(spec)
     try:
         extract = extract_points(segment, spec["parameter"], spec["path"], laz,
-                                 Reprojection.from_dict(spec["reprojection"]))
+                                 Reprojection.from_dict(spec["reprojection"]), move)
         result.update(points=extract.points, bounds=extract.bounds, centre=extract.centre)
         cut_ortho(spec["ortho"], extract.bounds, spec["margin"], window)
-        result.update(_register(window, laz, os.path.join(folder, "run"), spec["params"]))
+        result.update(_register(window, laz, os.path.join(folder, "run"), spec["params"], move))
     except Cancelled:
         raise
     except SemregError as exc:      # the data's answer (no points, too few markings …)
@@ -61,22 +67,31 @@ def run_segment(spec):
     return result
 
 
-def _register(window, laz, folder, params):
+def _register(window, laz, folder, params, move=None):
+    """The chain on the segment's files. With `move` (a guided second try: core/corridor/
+    guide.py) the points were moved by it first; the transform and windows returned are
+    then from the drive's own coordinates, while the run's transform.json stays the chain's,
+    from the moved points."""
     paths, manifest = register(window, [laz], folder, RegisterParams(**params))
     affine, _, doc = read_transform_json(paths["transform"])
+    windows = _windows(paths, affine, move)
+    if move is not None:
+        affine = affine.compose(move)
     return {"status": "ok", "verdict": manifest["verification"]["verdict"],
-            "transform": {k: doc[k] for k in KEYS}, "model": doc.get("model"),
+            "transform": {k: getattr(affine, k) for k in KEYS}, "model": doc.get("model"),
             "kept": manifest["stages"]["filter"]["kept"],
             "rmse_2d": doc.get("residuals", {}).get("rmse_2d"),
-            "timings_s": manifest["timings_s"], "windows": _windows(paths, affine)}
+            "timings_s": manifest["timings_s"], "windows": windows}
 
 
-def _windows(paths, affine):
+def _windows(paths, affine, move):
     """The paint windows that align under the segment's transform, for the joint adjustment
-    of all segments (core/corridor/joint.py): target and reference points, information."""
+    of all segments (core/corridor/joint.py): target points (in the drive's coordinates),
+    reference points, information."""
     pairs = window_pairs(paths["ortho_semantic"], paths["intensity_semantic"], affine,
                          coverage=paths["intensity"])
-    return {"src": pairs.src.tolist(), "dst": pairs.dst.tolist(),
+    src = pairs.src if move is None else np.column_stack(move.inverse().apply(*pairs.src.T))
+    return {"src": src.tolist(), "dst": pairs.dst.tolist(),
             "information": pairs.information.tolist()}
 
 

@@ -12,9 +12,10 @@ from semantic_registration.tests.core.crs_copies import reprojected
 
 pytestmark = pytest.mark.slow
 
-# three 40 m segments; the middle one's paint is gone (seed 2: the outer two register)
+# three 40 m segments; the middle one's paint is gone, and 4 m beyond it, so its chain stops
+# before a verification and it has no second try (seed 2: the outer two register)
 SCENE = {"seed": 2, "length": 120.0, "cell": 0.05, "density": 200.0, "tile_length": 40.0,
-         "bare": ((0.36, 0.64),), "outage": (0.7, 30.0, 0.15), "junction_every": 80.0}
+         "bare": ((0.3, 0.7),), "outage": (0.7, 30.0, 0.15), "junction_every": 80.0}
 ARGS = ["SEGMENT_LENGTH=40", "MAX_OFFSET=2", "MAX_ROTATION=2", "WORKERS=2"]
 
 
@@ -108,7 +109,7 @@ def test_refused_segment_is_bridged_and_flagged(run, drive):
     assert knot["windows"] == 0 and corridor.knots[centres[0]]["windows"] > 0
     assert "segment 1 bridged" in err
     # no estimate of its own: its neighbours' windows carry the correction across it (at its
-    # centre 3.6 cm from the truth, where the line between the neighbours' knots is 7.5 cm off)
+    # centre 2.8 cm from the truth; the line between the neighbours' own transforms, 3.0 cm)
     x0, y0, x1, y1 = json.loads((folder / "segment_001" / "segment.json").read_text())["bounds"]
     x, y, t = [(x0 + x1) / 2], [(y0 + y1) / 2], [corridor.at[centres[1]]]
     fitted, truth = corridor.apply(x, y, t), _corridor(drive["truth"]).apply(x, y, t)
@@ -116,6 +117,43 @@ def test_refused_segment_is_bridged_and_flagged(run, drive):
     assert not (folder / "segment_001" / "run" / "transform.json").exists()
     report = (folder / "corridor_report.html").read_text()
     assert report.count("<svg") == 1 and report.count("<td>yes</td>") == 1
+
+
+def test_a_guided_second_try_registers_from_the_drives_own_coordinates(run, drive, tmp_path):
+    """A segment's second try (core/corridor/guide.py) on segment 0: its points moved first
+    by a guess 14 cm off the truth, registered within the small prior, the result composed
+    back onto the drive's own coordinates, windows and all."""
+    from semantic_registration.core.corridor.guide import GUIDE_OFFSET, GUIDE_ROTATION
+    from semantic_registration.core.corridor.plan import Plan
+    from semantic_registration.core.corridor.task import run_segment, segment_spec
+    from semantic_registration.core.pipeline import ortho_grid
+    from semantic_registration.core.rasterize.reproject import to_ortho
+    from semantic_registration.core.transform import Affine
+
+    folder, _, _ = run
+    manifest = json.loads((folder / "corridor_manifest.json").read_text())
+    plan = Plan.from_dict(manifest["plan"])
+    first = json.loads((folder / "segment_000" / "segment.json").read_text())
+    truth = _corridor(drive["truth"])
+    guess = Affine.similarity(1.0, 0.0, 0.12, -0.07).compose(
+        Affine(*truth.coefficients([first["centre"]])[0]))
+    reg = {**manifest["shape"]["register"], "max_offset": GUIDE_OFFSET,
+           "max_rotation": GUIDE_ROTATION}
+    spec = segment_spec(plan.segments[0], plan, drive["vrt"], str(tmp_path), reg, 4.0,
+                        to_ortho(drive["laz"], ortho_grid(drive["vrt"]).crs_wkt))
+    spec["guide"] = {"transform": {k: getattr(guess, k) for k in "abcdef"}, "between": [-1, 1]}
+    result = run_segment(spec)
+    assert result["status"] == "ok" and result["verdict"] == "ok", result.get("reason")
+    assert result["guide"] == spec["guide"]
+    found = Affine(**result["transform"])
+    x0, y0, x1, y1 = first["bounds"]
+    cx, cy = (x0 + x1) / 2, (y0 + y1) / 2
+    own = np.array(Affine(**first["transform"]).apply(cx, cy))
+    assert np.hypot(*(np.array(found.apply(cx, cy)) - own)) < 0.02      # as the first try
+    assert np.hypot(*(np.array(guess.apply(cx, cy)) - own)) > 0.1       # not the guess
+    src, dst = np.array(result["windows"]["src"]), np.array(result["windows"]["dst"])
+    assert len(src) >= 6
+    assert np.median(np.hypot(*(np.array(found.apply(*src.T)) - dst.T))) < 0.02
 
 
 def test_rerun_skips_finished_segments(run, qgis_process, drive):

@@ -10,6 +10,9 @@ from semantic_registration.core.corridor.adjust import build_corridor
 from semantic_registration.core.corridor.correction import (Corridor, read_corridor_json,
                                                              write_corridor_json)
 from semantic_registration.core.corridor.engine import dask_available, run_tasks
+from semantic_registration.core.corridor.guide import (GUIDE_OFFSET, GUIDE_ROTATION,
+                                                       guide_affine, guide_specs, merged,
+                                                       placed_by)
 from semantic_registration.core.corridor.plan import plan_segments
 from semantic_registration.core.errors import InputError, RefusedError
 from semantic_registration.core.estimate import fit_robust
@@ -261,6 +264,49 @@ def test_no_trusted_segment_is_refused_with_the_reasons():
     results = [_result(0, 2.0, Affine(), "refused", "failed")]
     with pytest.raises(RefusedError, match="segment 0: refused, verdict failed: too few markings"):
         build_corridor(results, "EPSG:3826", "gps_time", None, TRACK)
+
+
+def test_segments_refused_by_their_verification_between_trusted_ones_are_tried_again():
+    track = [[t, X0 + 10.0 * t, Y0 + 30.0] for t in np.arange(0.0, 36.5, 0.5)]
+    status = ["doubtful", "ok", "doubtful", "failed", "ok", "refused", "refused", "doubtful",
+              "failed"]
+    results = [_result(i, 4.0 * i + 2, Affine.similarity(1.0, 0.0, 0.5 + 0.01 * i, -0.3),
+                       "ok" if v == "ok" else "refused", v) for i, v in enumerate(status)]
+    specs = [{"folder": f"segment_{i:03d}", "params": {"max_offset": 3.0, "cell_size": 0.05}}
+             for i in range(len(status))]
+    first = build_corridor(results, "EPSG:3826", "gps_time", None, track)
+    second = guide_specs(results, specs, first)
+    # 2 and 3 lie between trusted ones within reach; not 0 (trusted on one side only), not
+    # 5 and 6 (no markings: their chain stopped before a verification), nor 7 and 8 (none
+    # trusted within reach on one side)
+    assert [s["folder"] for s in second] == ["segment_002/guided", "segment_003/guided"]
+    assert [s["guide"]["between"] for s in second] == [[1, 4], [1, 4]]
+    assert second[1]["params"] == {"max_offset": GUIDE_OFFSET, "max_rotation": GUIDE_ROTATION,
+                                   "cell_size": 0.05}
+    assert specs[2]["params"]["max_offset"] == 3.0          # the first try's spec as it was
+    for spec in second:
+        centre = results[int(spec["folder"][8:11])]["centre"]
+        assert [spec["guide"]["transform"][k] for k in "abcdef"] == \
+            pytest.approx(first.coefficients([centre])[0].tolist(), abs=1e-12)
+    assert guide_affine(second[0]) == Affine(**second[0]["guide"]["transform"])
+    assert guide_affine(specs[0]) is None
+    assert placed_by([1, 4]) == "where segments 1 and 4 place it"
+
+
+def test_a_second_try_that_registers_replaces_the_first_and_one_that_does_not_says_why():
+    results = [_result(i, 4.0 * i + 2, Affine(), "refused", "doubtful") for i in range(3)]
+    again = [{**_result(0, 2.0, Affine.similarity(1.0, 0.0, 0.3, 0.1)),
+              "guide": {"between": [-1, 1]}},
+             {**_result(2, 10.0, Affine(), "refused", "failed"), "guide": {"between": [1, 3]},
+              "reason": "the markings disagree"}]
+    out = merged(results, again)
+    assert out[0]["status"] == "ok" and out[0]["transform"]["e"] == 0.3
+    assert out[0]["first_try"]["verdict"] == "doubtful"
+    assert out[1] == results[1]
+    assert out[2]["status"] == "refused" and out[2]["verdict"] == "doubtful"
+    assert out[2]["reason"].startswith("too few markings. A second try")
+    assert "where segments 1 and 3 place it" in out[2]["reason"]
+    assert "the markings disagree" in out[2]["reason"]
 
 
 def _spec(i, payload):
