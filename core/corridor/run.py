@@ -84,7 +84,7 @@ def register_corridor(ortho, pointclouds, folder, params=None, progress=NO_PROGR
         manifest.setdefault(book, {})[result["index"]] = _entry(result)
         write_json(paths["manifest"], manifest, default=str)
         if log:
-            log(_line(result))
+            log(_line(result, book == GUIDED))
 
     _, manifest["engine"] = run_tasks(run_segment, todo, params.engine, params.workers,
                                       params.scheduler, progress.sub(0.05, 0.85), record)
@@ -182,9 +182,9 @@ def _entry(result):
     return {**{k: result.get(k) for k in keys}, "finished": result.get("status") in FINISHED}
 
 
-def _line(result):
+def _line(result, second_try=False):
     """One line on a finished segment, for the user."""
-    again = " (second try, guided by its neighbours)" if result.get("guide") else ""
+    again = " (second try, guided by its neighbours)" if second_try else ""
     head = (f"segment {result['index']}{again}: {result.get('status')}, verdict "
             f"{result.get('verdict')}")
     if result.get("status") == "ok":
