@@ -1195,181 +1195,181 @@
     </message>
     <message>
       <location filename="../processing/alg_register_corridor.py" line="29" />
-      <source>Registers a drive whose error drifts along it: the drive is cut into segments by GPS time (or along its main axis when the points carry no time), each segment is registered against the ortho window it touches with the full chain and its verification; then one correction is fitted to the paint windows of all trusted segments together: a heading error and a shift of the drive at a knot per segment, linear in GPS time between knots, continuous at every join. A segment its verification refused (repeated markings) between trusted neighbours is registered once more, within 0.3 m of where they place it. Segments that were refused or disagree with their neighbours have no say in it: they are bridged from the trusted ones and flagged. Segments run as Dask tasks (a local cluster, or an existing one); a rerun into the same folder skips finished segments. Writes corridor.json, corridor_shift.tif (the correction per place: bands dx and dy in metres, in the ortho's CRS, nodata away from the drive), segments.json, corridor_manifest.json, corridor_report.html (the drift plot) and one folder per segment.</source>
+      <source>Registers a drive whose error drifts along it: the drive is cut into segments by GPS time (or along its main axis when the points carry no time), each segment is registered against the ortho window it touches with the full chain and its verification; then one correction is fitted to the paint windows of all trusted segments together: a heading error and a shift of the drive at a knot per segment, linear in GPS time between knots, continuous at every join. A segment its verification refused (repeated markings) between trusted neighbours is registered once more, within 0.3 m of where they place it. Segments that were refused or disagree with their neighbours have no say in it: they are bridged from the trusted ones and flagged; where such a segment shows lines near trusted ones, its lines still fix the correction across the road, never along it. Segments run as Dask tasks (a local cluster, or an existing one); a rerun into the same folder skips finished segments. Writes corridor.json, corridor_shift.tif (the correction per place: bands dx and dy in metres, in the ortho's CRS, nodata away from the drive), segments.json, corridor_manifest.json, corridor_report.html (the drift plot) and one folder per segment.</source>
       <translation type="unfinished" />
     </message>
     <message>
-      <location filename="../processing/alg_register_corridor.py" line="48" />
+      <location filename="../processing/alg_register_corridor.py" line="50" />
       <source>The UAV ortho: a GeoTIFF or a VRT over its tiles (only the tiles under a segment are read).</source>
       <translation type="unfinished" />
     </message>
     <message>
-      <location filename="../processing/alg_register_corridor.py" line="48" />
+      <location filename="../processing/alg_register_corridor.py" line="50" />
       <source>Orthophoto (reference)</source>
       <translation type="unfinished" />
     </message>
     <message>
-      <location filename="../processing/alg_register_corridor.py" line="51" />
+      <location filename="../processing/alg_register_corridor.py" line="53" />
       <source>Every LAS/LAZ tile of the drive, all in one CRS: the ortho's, or another one (a national grid), whose points are then moved into the ortho's CRS with PROJ as they are read; the correction is in the ortho's CRS.</source>
       <translation type="unfinished" />
     </message>
     <message>
-      <location filename="../processing/alg_register_corridor.py" line="51" />
+      <location filename="../processing/alg_register_corridor.py" line="53" />
       <source>Drive tiles (LAS/LAZ)</source>
       <translation type="unfinished" />
     </message>
     <message>
-      <location filename="../processing/alg_register_corridor.py" line="56" />
+      <location filename="../processing/alg_register_corridor.py" line="58" />
       <source>The tiles' CRS, for files that do not carry one (or carry a wrong one).</source>
       <translation type="unfinished" />
     </message>
     <message>
-      <location filename="../processing/alg_register_corridor.py" line="56" />
+      <location filename="../processing/alg_register_corridor.py" line="58" />
       <source>Point-cloud CRS (override)</source>
       <translation type="unfinished" />
     </message>
     <message>
-      <location filename="../processing/alg_register_corridor.py" line="59" />
+      <location filename="../processing/alg_register_corridor.py" line="61" />
       <source>Folder for the corridor products; a rerun into it skips finished segments.</source>
       <translation type="unfinished" />
     </message>
     <message>
-      <location filename="../processing/alg_register_corridor.py" line="59" />
+      <location filename="../processing/alg_register_corridor.py" line="61" />
       <source>Output folder</source>
       <translation type="unfinished" />
     </message>
     <message>
-      <location filename="../processing/alg_register_corridor.py" line="61" />
+      <location filename="../processing/alg_register_corridor.py" line="63" />
       <source>Metres of path per segment: short enough that the error is nearly linear within one, long enough to hold several markings.</source>
       <translation type="unfinished" />
     </message>
     <message>
-      <location filename="../processing/alg_register_corridor.py" line="61" />
+      <location filename="../processing/alg_register_corridor.py" line="63" />
       <source>Segment length (m)</source>
       <translation type="unfinished" />
     </message>
     <message>
-      <location filename="../processing/alg_register_corridor.py" line="65" />
+      <location filename="../processing/alg_register_corridor.py" line="67" />
       <source>Cell size of the intensity rasters and of matching. Default: the ortho's pixel size.</source>
       <translation type="unfinished" />
     </message>
     <message>
-      <location filename="../processing/alg_register_corridor.py" line="65" />
+      <location filename="../processing/alg_register_corridor.py" line="67" />
       <source>Cell size (m)</source>
       <translation type="unfinished" />
     </message>
     <message>
-      <location filename="../processing/alg_register_corridor.py" line="69" />
+      <location filename="../processing/alg_register_corridor.py" line="71" />
       <source>Upper bound of the drive's position error anywhere along it.</source>
       <translation type="unfinished" />
     </message>
     <message>
-      <location filename="../processing/alg_register_corridor.py" line="69" />
+      <location filename="../processing/alg_register_corridor.py" line="71" />
       <source>Largest expected offset (m)</source>
       <translation type="unfinished" />
     </message>
     <message>
-      <location filename="../processing/alg_register_corridor.py" line="72" />
+      <location filename="../processing/alg_register_corridor.py" line="74" />
       <source>Upper bound of a segment's rotation (the heading error) searched before matching.</source>
       <translation type="unfinished" />
     </message>
     <message>
-      <location filename="../processing/alg_register_corridor.py" line="72" />
+      <location filename="../processing/alg_register_corridor.py" line="74" />
       <source>Largest rotation (°)</source>
       <translation type="unfinished" />
     </message>
     <message>
-      <location filename="../processing/alg_register_corridor.py" line="76" />
+      <location filename="../processing/alg_register_corridor.py" line="78" />
       <source>Use segments whose verification is doubtful as they are (else they are bridged from their neighbours and flagged).</source>
       <translation type="unfinished" />
     </message>
     <message>
-      <location filename="../processing/alg_register_corridor.py" line="76" />
+      <location filename="../processing/alg_register_corridor.py" line="78" />
       <source>Trust doubtful segments</source>
       <translation type="unfinished" />
     </message>
     <message>
-      <location filename="../processing/alg_register_corridor.py" line="80" />
+      <location filename="../processing/alg_register_corridor.py" line="82" />
       <source>A segment moving its centre farther than this from what its trusted neighbours say is bridged and flagged.</source>
       <translation type="unfinished" />
     </message>
     <message>
-      <location filename="../processing/alg_register_corridor.py" line="80" />
+      <location filename="../processing/alg_register_corridor.py" line="82" />
       <source>Largest disagreement with neighbours (m)</source>
       <translation type="unfinished" />
     </message>
     <message>
-      <location filename="../processing/alg_register_corridor.py" line="85" />
+      <location filename="../processing/alg_register_corridor.py" line="87" />
       <source>auto: Dask when it is installed, else one segment after the other; dask; sequential.</source>
       <translation type="unfinished" />
     </message>
     <message>
-      <location filename="../processing/alg_register_corridor.py" line="85" />
+      <location filename="../processing/alg_register_corridor.py" line="87" />
       <source>Engine</source>
       <translation type="unfinished" />
     </message>
     <message>
-      <location filename="../processing/alg_register_corridor.py" line="89" />
+      <location filename="../processing/alg_register_corridor.py" line="91" />
       <source>Worker processes of the local cluster (one thread each); 0: the machine's cores.</source>
       <translation type="unfinished" />
     </message>
     <message>
-      <location filename="../processing/alg_register_corridor.py" line="89" />
+      <location filename="../processing/alg_register_corridor.py" line="91" />
       <source>Dask workers</source>
       <translation type="unfinished" />
     </message>
     <message>
-      <location filename="../processing/alg_register_corridor.py" line="92" />
+      <location filename="../processing/alg_register_corridor.py" line="94" />
       <source>Address of an existing Dask scheduler (e.g. tcp://10.0.0.5:8786) to run the segments on instead of a local cluster; its workers must reach the files.</source>
       <translation type="unfinished" />
     </message>
     <message>
-      <location filename="../processing/alg_register_corridor.py" line="92" />
+      <location filename="../processing/alg_register_corridor.py" line="94" />
       <source>Dask scheduler address</source>
       <translation type="unfinished" />
     </message>
     <message>
-      <location filename="../processing/alg_register_corridor.py" line="96" />
+      <location filename="../processing/alg_register_corridor.py" line="98" />
       <source>Also write corrected copies of the tiles into ‹folder›/registered.</source>
       <translation type="unfinished" />
     </message>
     <message>
-      <location filename="../processing/alg_register_corridor.py" line="96" />
+      <location filename="../processing/alg_register_corridor.py" line="98" />
       <source>Write corrected LAZ</source>
       <translation type="unfinished" />
     </message>
     <message>
-      <location filename="../processing/alg_register_corridor.py" line="99" />
+      <location filename="../processing/alg_register_corridor.py" line="101" />
       <source>Cell size of corridor_shift.tif, the correction per place (the correction changes over tens of metres, so a metre is plenty).</source>
       <translation type="unfinished" />
     </message>
     <message>
-      <location filename="../processing/alg_register_corridor.py" line="99" />
+      <location filename="../processing/alg_register_corridor.py" line="101" />
       <source>Shift field cell size (m)</source>
       <translation type="unfinished" />
     </message>
     <message>
-      <location filename="../processing/alg_register_corridor.py" line="103" />
+      <location filename="../processing/alg_register_corridor.py" line="105" />
       <source>How far either side of the drive's path the shift field has values; farther cells are nodata.</source>
       <translation type="unfinished" />
     </message>
     <message>
-      <location filename="../processing/alg_register_corridor.py" line="103" />
+      <location filename="../processing/alg_register_corridor.py" line="105" />
       <source>Shift field reach (m)</source>
       <translation type="unfinished" />
     </message>
     <message>
-      <location filename="../processing/alg_register_corridor.py" line="113" />
+      <location filename="../processing/alg_register_corridor.py" line="115" />
       <source>Correction as a shift field</source>
       <translation type="unfinished" />
     </message>
     <message>
-      <location filename="../processing/alg_register_corridor.py" line="117" />
+      <location filename="../processing/alg_register_corridor.py" line="119" />
       <source>Flagged segments</source>
       <translation type="unfinished" />
     </message>
     <message>
-      <location filename="../processing/alg_register_corridor.py" line="119" />
+      <location filename="../processing/alg_register_corridor.py" line="121" />
       <source>Corrected tiles</source>
       <translation type="unfinished" />
     </message>

@@ -35,7 +35,9 @@ class RegisterCorridorAlgorithm(SemregAlgorithm):
             "its verification refused (repeated markings) between trusted neighbours is "
             "registered once more, within 0.3 m of where they place it. Segments "
             "that were refused or disagree with their neighbours have no say in it: they are "
-            "bridged from the trusted ones and flagged. Segments run as Dask tasks (a local "
+            "bridged from the trusted ones and flagged; where such a segment shows lines near "
+            "trusted ones, its lines still fix the correction across the road, never along "
+            "it. Segments run as Dask tasks (a local "
             "cluster, or an existing one); a rerun into the same folder skips finished "
             "segments. Writes corridor.json, "
             "corridor_shift.tif (the correction per place: bands dx and dy in metres, in the "
@@ -131,8 +133,10 @@ class RegisterCorridorAlgorithm(SemregAlgorithm):
         flagged = corridor.extra["flagged_segments"]
         for knot in corridor.knots:
             if knot["bridged"]:
-                feedback.reportError(f"segment {knot['segment']} bridged from its neighbours: "
-                                     f"{knot['reason']}", fatalError=False)
+                across = (f" (across the road, {knot['windows']} windows of its own)"
+                          if knot.get("across_only") else "")
+                feedback.reportError(f"segment {knot['segment']} bridged from its neighbours"
+                                     f"{across}: {knot['reason']}", fatalError=False)
         out = {"OUTPUT_FOLDER": folder, "CORRIDOR": paths["corridor"],
                "SEGMENTS": paths["segments"], "MANIFEST": paths["manifest"],
                "REPORT": paths["report"], "SHIFT_FIELD": paths["shift_field"],

@@ -5,8 +5,9 @@ the chain registered it and its verification said ok (or doubtful, when the user
 and when it agrees with its trusted neighbours: a transform that moves the segment's centre
 more than `max_jump` away from what its neighbours say there is an outlier. The knots are then
 fitted together to the paint windows of the trusted segments (core/corridor/joint.py). Every
-other knot is bridged: it has no windows of its own in the fit and follows its trusted
-neighbours, and it is flagged with the reason, so no segment counts without its verdict.
+other knot is bridged: it follows its trusted neighbours, and it is flagged with the reason, so
+no segment counts without its verdict. A bridged segment may still hold windows across the road
+(`across_windows`, core/corridor/across.py): they fix its knot across the road only.
 """
 import numpy as np
 
@@ -40,36 +41,44 @@ def build_corridor(results, crs, parameter, path, track, accept_doubtful=False,
 
 def _knots(rows, trust, reasons, good, track):
     """(at, a–f, meta) of the knots: one per segment at its centre, plus one where the first
-    trusted segment begins and one where the last ends, so that every trusted window lies
-    between knots (a window past the end knot would be fitted by a correction that holds,
-    and a drift along the drive would pass for a turn). Knots before and after those hold
-    the end knots' a–f."""
-    first, last = rows[good[0]], rows[good[-1]]
-    span = [first["lo"], *(rows[i]["centre"] for i in range(good[0], good[-1] + 1)),
+    segment in the fit (trusted, or with windows across the road) begins and one where the
+    last ends, so that every window lies between knots (a window past the end knot would be
+    fitted by a correction that holds, and a drift along the drive would pass for a turn).
+    Knots before and after those hold the end knots' a–f."""
+    windows = [_fitted(r, t) for r, t in zip(rows, trust)]
+    fit = [i for i, (t, w) in enumerate(zip(trust, windows)) if t or w]
+    first, last = rows[fit[0]], rows[fit[-1]]
+    span = [first["lo"], *(rows[i]["centre"] for i in range(fit[0], fit[-1] + 1)),
             last["hi"]]
-    solved = adjust(span, _windows([rows[i] for i in good], track), track)
+    solved = adjust(span, _windows(rows, windows, track), track)
     centres = np.array([r["centre"] for r in rows])
     at = np.concatenate([centres, [first["lo"], last["hi"]]])
-    coefs = np.vstack([np.repeat(solved[:1], good[0], axis=0), solved[1:-1],
-                       np.repeat(solved[-1:], len(rows) - 1 - good[-1], axis=0),
+    coefs = np.vstack([np.repeat(solved[:1], fit[0], axis=0), solved[1:-1],
+                       np.repeat(solved[-1:], len(rows) - 1 - fit[-1], axis=0),
                        solved[:1], solved[-1:]])
-    meta = [_meta(r, t, why, _gap(r["centre"], centres[good]))
-            for r, t, why in zip(rows, trust, reasons)]
-    meta += [{**meta[good[0]], "edge": "start"}, {**meta[good[-1]], "edge": "end"}]
+    meta = [_meta(r, t, why, _gap(r["centre"], centres[good]), w)
+            for r, t, why, w in zip(rows, trust, reasons, windows)]
+    meta += [{**meta[fit[0]], "edge": "start"}, {**meta[fit[-1]], "edge": "end"}]
     return at, coefs, meta
 
 
-def _windows(rows, track):
+def _fitted(row, trusted):
+    """The windows a row brings to the fit: its own when trusted, else those across the road
+    (None when it brings none)."""
+    w = row.get("windows") if trusted else row.get("across_windows")
+    return w if w and len(w.get("src", [])) else None
+
+
+def _windows(rows, windows, track):
     """(src, dst, information, parameter) of the rows' paint windows, stacked; each window's
     parameter from the stretch of the track near its segment's (so a long drive's track is
     not searched whole for every window, and a place the drive passes twice is placed by
     the pass that saw it)."""
     parts = []
-    for r in rows:
-        w = r.get("windows") or {}
-        src = np.reshape(w.get("src", []), (-1, 2))
-        if not len(src):
+    for r, w in zip(rows, windows):
+        if not w:
             continue
+        src = np.reshape(w["src"], (-1, 2))
         pad = (r["hi"] - r["lo"]) / 2
         near = (track[:, 0] >= r["lo"] - pad) & (track[:, 0] <= r["hi"] + pad)
         t, _ = track_parameter(track[near] if near.sum() >= 2 else track, src[:, 0], src[:, 1])
@@ -129,12 +138,14 @@ def _gap(at, trusted_at):
     return float(np.min(np.abs(trusted_at - at)))
 
 
-def _meta(result, trusted, why, gap):
+def _meta(result, trusted, why, gap, windows):
     meta = {"segment": result["index"], "verdict": result.get("verdict"),
             "status": result.get("status"), "bridged": not trusted,
             "gap_to_trusted": gap, "kept_matches": result.get("kept"),
-            "windows": len((result.get("windows") or {}).get("src", [])) if trusted else 0,
+            "windows": len(windows["src"]) if windows else 0,
             "rmse_2d": result.get("rmse_2d")}
+    if windows and not trusted:
+        meta["across_only"] = True
     if result.get("guide"):      # a second try within its neighbours' prior (guide.py)
         meta["guided_by"] = result["guide"]["between"]
     if not trusted:

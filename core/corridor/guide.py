@@ -30,7 +30,7 @@ def guide_specs(results, specs, corridor):
     try was measured to add as much error as it took away: where the first try found the
     markings ambiguous, the guided one is often poorly fixed along the road as well, and
     with nothing on the far side to hold it that error stays."""
-    trusted = {k["segment"] for k in corridor.knots if not k["bridged"]}
+    trusted = trusted_segments(corridor)
     out = []
     for result, spec in zip(results, specs):
         i = result["index"]
@@ -47,6 +47,11 @@ def guide_specs(results, specs, corridor):
                     "guide": {"transform": dict(zip(KEYS, map(float, coefs))),
                               "between": [max(before), min(after)]}})
     return out
+
+
+def trusted_segments(corridor):
+    """Indices of the segments whose knots the corridor trusts."""
+    return {k["segment"] for k in corridor.knots if not k["bridged"]}
 
 
 def placed_by(between):

@@ -75,6 +75,9 @@ def _edge(knot):
 
 def _note(knot):
     """Why a knot is bridged, or how a guided segment was registered."""
+    if knot.get("across_only"):      # first: the table cuts long reasons short
+        return (f"across the road its own {knot['windows']} windows hold it, along the road "
+                f"its neighbours: {knot['reason']}")
     if knot.get("reason"):
         return str(knot["reason"])
     if knot.get("guided_by"):

@@ -21,6 +21,7 @@ from ..errors import InputError, RefusedError
 from ..pipeline import RegisterParams, _crs_name, ortho_grid   # the chain's own CRS rules
 from ..progress import NO_PROGRESS
 from ..rasterize.reproject import to_ortho
+from .across import across_windows
 from .adjust import MAX_JUMP, build_corridor
 from .correction import write_corridor_json
 from .engine import run_tasks
@@ -89,11 +90,12 @@ def register_corridor(ortho, pointclouds, folder, params=None, progress=NO_PROGR
     _, manifest["engine"] = run_tasks(run_segment, todo, params.engine, params.workers,
                                       params.scheduler, progress.sub(0.05, 0.85), record)
     results = [read_result(s["folder"]) or _missing(s, manifest) for s in specs]
-    results = _second_try(results, specs, plan, _crs_name(grid.crs_wkt), params, manifest,
-                          progress.sub(0.85, 0.96), record)
+    crs = _crs_name(grid.crs_wkt)
+    results = _second_try(results, specs, plan, crs, params, manifest,
+                          progress.sub(0.85, 0.94), record)
+    results = _across_the_road(results, plan, crs, params, progress.sub(0.94, 0.96))
     write_json(paths["segments"], results, default=str)
-    corridor = build_corridor(results, _crs_name(grid.crs_wkt), plan.parameter, plan.path,
-                              plan.track, params.accept_doubtful, params.max_jump)
+    corridor = _corridor(results, plan, crs, params)
     write_corridor_json(paths["corridor"], corridor)
     write_shift_field(paths["shift_field"], corridor, params.shift_cell, params.shift_buffer,
                       progress.sub(0.96, 0.99))
@@ -110,8 +112,7 @@ def _second_try(results, specs, plan, crs, params, manifest, progress, record):
     """The results after the guided second try (core/corridor/guide.py) of the segments
     their verification refused between trusted neighbours."""
     try:
-        first = build_corridor(results, crs, plan.parameter, plan.path, plan.track,
-                               params.accept_doubtful, params.max_jump)
+        first = _corridor(results, plan, crs, params)
     except RefusedError:         # nothing trusted to guide by: build_corridor says so later
         return results
     second = guide_specs(results, specs, first)
@@ -126,6 +127,23 @@ def _second_try(results, specs, plan, crs, params, manifest, progress, record):
               lambda result: record(result, GUIDED))
     return merged(results, [read_result(s["folder"]) or _missing(s, manifest, GUIDED)
                             for s in second])
+
+
+def _across_the_road(results, plan, crs, params, progress):
+    """The results, each untrusted segment near trusted ones with its windows across the
+    road under their correction (core/corridor/across.py) as `across_windows`."""
+    try:
+        trusted = _corridor(results, plan, crs, params)
+    except RefusedError:
+        return results
+    found = across_windows(results, trusted, plan.track, progress)
+    return [{**r, "across_windows": found[r["index"]]} if r["index"] in found else r
+            for r in results]
+
+
+def _corridor(results, plan, crs, params):
+    return build_corridor(results, crs, plan.parameter, plan.path, plan.track,
+                          params.accept_doubtful, params.max_jump)
 
 
 def _manifest_start(path, ortho, grid, pointclouds, params, reprojection, progress):

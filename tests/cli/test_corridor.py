@@ -156,6 +156,41 @@ def test_a_guided_second_try_registers_from_the_drives_own_coordinates(run, driv
     assert np.median(np.hypot(*(np.array(found.apply(*src.T)) - dst.T))) < 0.02
 
 
+def test_a_segment_held_back_still_gives_its_lines_across_the_road(run, drive):
+    """Across-the-road windows (core/corridor/across.py) on the run's real rasters: with
+    segment 2 held back as if refused, its paint windows are aligned under the correction
+    segment 0 carries across to it, each fixing only the direction across the track, where
+    they agree with the truth; the bare segment 1 has none."""
+    from semantic_registration.core.corridor.across import across_windows
+    from semantic_registration.core.corridor.adjust import build_corridor
+    from semantic_registration.core.corridor.plan import Plan
+
+    folder, _, _ = run
+    plan = Plan.from_dict(json.loads((folder / "corridor_manifest.json").read_text())["plan"])
+    results = json.loads((folder / "segments.json").read_text())
+    results[2] = {**results[2], "status": "refused", "verdict": "doubtful"}
+    held = build_corridor(results, "EPSG:3826", plan.parameter, plan.path, plan.track)
+    found = across_windows(results, held, plan.track)
+    assert list(found) == [2]
+    src, dst = np.array(found[2]["src"]), np.array(found[2]["dst"])
+    info = np.array(found[2]["information"])
+    assert len(src) >= 6
+    t, _ = held.parameter_at(src[:, 0], src[:, 1])
+    track = np.array(plan.track)
+    ahead = np.column_stack([np.interp(t + 0.5, track[:, 0], track[:, k])
+                             - np.interp(t - 0.5, track[:, 0], track[:, k]) for k in (1, 2)])
+    along = ahead / np.hypot(*ahead.T)[:, None]
+    normal = np.column_stack([-along[:, 1], along[:, 0]])
+    assert np.abs(np.einsum("mi,mij,mj->m", along, info, along)).max() < 1e-9
+    truth = np.column_stack(_corridor(drive["truth"]).apply(*src.T, t))
+    off = np.einsum("mi,mi->m", dst - truth, normal)
+    assert np.median(np.abs(off)) < 0.02
+    fitted = build_corridor([{**r, "across_windows": found.get(r["index"])} for r in results],
+                            "EPSG:3826", plan.parameter, plan.path, plan.track)
+    knot = [k for k in fitted.knots if k["segment"] == 2 and "edge" not in k][0]
+    assert knot["bridged"] and knot["across_only"] and knot["windows"] == len(src)
+
+
 def test_rerun_skips_finished_segments(run, qgis_process, drive):
     folder, results, _ = run
     stamps = {p: p.stat().st_mtime_ns for p in folder.glob("segment_*/segment.json")}

@@ -6,6 +6,7 @@ import laspy
 import numpy as np
 import pytest
 
+from semantic_registration.core.corridor.across import across
 from semantic_registration.core.corridor.adjust import build_corridor
 from semantic_registration.core.corridor.correction import (Corridor, read_corridor_json,
                                                              write_corridor_json)
@@ -14,6 +15,7 @@ from semantic_registration.core.corridor.guide import (GUIDE_OFFSET, GUIDE_ROTAT
                                                        guide_affine, guide_specs, merged,
                                                        placed_by)
 from semantic_registration.core.corridor.plan import plan_segments
+from semantic_registration.core.corridor.plot import _note
 from semantic_registration.core.errors import InputError, RefusedError
 from semantic_registration.core.estimate import fit_robust
 from semantic_registration.core.match.refine import DISTORTION
@@ -195,6 +197,46 @@ def test_refused_and_outlying_segments_are_bridged_and_flagged():
     accepted = build_corridor(results, "EPSG:3826", "gps_time", None, TRACK,
                               accept_doubtful=True)
     assert accepted.extra["flagged_segments"] == [1, 2]
+
+
+def test_windows_across_the_road_hold_a_bridged_segment_across_it_only():
+    """The drive's last segment is refused, its lines 5 cm further left than its neighbours
+    put them, their windows carrying information across the track only (across.py): its
+    knot stays bridged and flagged, follows its lines across the road and its neighbours
+    along it (the windows' 20 cm along the road, which they cannot see, count for nothing),
+    and the fit reaches to where the segment ends."""
+    shift = Affine.similarity(1.0, 0.0, 0.5, -0.3)
+    results = [_result(i, 4.0 * i + 2, shift) for i in range(4)]
+    results.append(_result(4, 18.0, shift, "refused", "failed"))
+    src = np.column_stack([X0 + 10.0 * np.linspace(16.5, 19.5, 9), np.full(9, Y0 + 33.0)])
+    results[4]["across_windows"] = {
+        "src": src.tolist(), "dst": (src + [0.7, -0.25]).tolist(),
+        "information": np.broadcast_to([[0.0, 0.0], [0.0, 1.0]], (9, 2, 2)).tolist()}
+    corridor = build_corridor(results, "EPSG:3826", "gps_time", None, TRACK)
+    knot = [k for k in corridor.knots if k["segment"] == 4 and "edge" not in k][0]
+    assert corridor.extra["flagged_segments"] == [4]
+    assert knot["bridged"] and knot["across_only"] and knot["windows"] == 9
+    assert "failed" in knot["reason"]
+    assert corridor.knots[-1]["edge"] == "end" and corridor.at.max() == 20.0
+    x, y = np.array([X0 + 190.0]), np.array([Y0 + 33.0])
+    gx, gy = corridor.apply(x, y, [19.0])
+    assert gx[0] - x[0] == pytest.approx(0.5, abs=0.005)
+    assert gy[0] - y[0] == pytest.approx(-0.25, abs=0.005)
+    assert "across the road its own 9 windows hold it" in _note(knot)
+    without = build_corridor(results[:4] + [{**results[4], "across_windows": None}],
+                             "EPSG:3826", "gps_time", None, TRACK)
+    assert without.apply(x, y, [19.0])[1][0] - y[0] == pytest.approx(-0.3, abs=1e-6)
+
+
+def test_information_across_the_track_keeps_only_that_direction():
+    normals = np.array([[0.0, 1.0], [-0.6, 0.8]])
+    info = np.array([np.eye(2) / 2, [[0.36, 0.48], [0.48, 0.64]]])
+    kept = across(info, normals)
+    assert kept[0] == pytest.approx(np.array([[0.0, 0.0], [0.0, 0.5]]))
+    # the second window's paint fixes (0.6, 0.8), which is 0.28 of the way across the track
+    assert kept[1] == pytest.approx(0.28 ** 2 * np.outer(normals[1], normals[1]))
+    along = np.array([[1.0, 0.0], [0.8, 0.6]])
+    assert np.einsum("mi,mij,mj->m", along, kept, along) == pytest.approx([0.0, 0.0])
 
 
 def test_the_joint_fit_keeps_a_drifting_heading_rigid_beside_the_track():
