@@ -48,7 +48,7 @@ from pathlib import Path
 
 import numpy as np
 
-from ..errors import ModelError
+from ..errors import InputError, ModelError
 from .. import threads as stage_threads
 from ..threads import in_order
 from .features import NO_PAIRS, Features
@@ -74,7 +74,12 @@ def load_session(path, role, threads=None):
     """The (cached) InferenceSession of a model file; ModelError when ORT cannot load it.
     threads: intra-op threads, by default the stages' own count (core/threads.py: one in a
     worker of a local Dask cluster, which has a worker per core)."""
-    import onnxruntime as ort  # lazy: only the learned methods need it
+    try:
+        import onnxruntime as ort  # lazy: only the learned methods need it
+    except ImportError:
+        raise InputError(f"the {role} model needs the onnxruntime package; install it in the "
+                         "plugin's Python environment (Plugins › Semantic Registration › "
+                         "Install Python packages…)") from None
 
     threads = threads or stage_threads.THREADS
     path = os.path.realpath(path)
@@ -86,6 +91,7 @@ def load_session(path, role, threads=None):
         options = ort.SessionOptions()
         options.intra_op_num_threads = threads
         options.inter_op_num_threads = 1
+        options.log_severity_level = 3      # errors only: exports warn about unused nodes
         for name, value in _manifest().get("session_config", {}).items():
             options.add_session_config_entry(name, value)
         try:

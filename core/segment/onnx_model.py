@@ -11,8 +11,8 @@ import os
 
 import numpy as np
 
-from .. import threads
 from ..errors import InputError, ModelError
+from ..match.onnx_models import load_session
 
 INPUT = "images"
 OUTPUTS = ("output0", "output1")
@@ -29,7 +29,7 @@ class YoloSegModel:
         self.path = os.fspath(path)
         if not os.path.isfile(self.path):
             raise InputError(f"model {self.path} does not exist")
-        self.session = _session(self.path)
+        self.session = load_session(self.path, "segmentation")
         meta = self.session.get_modelmeta().custom_metadata_map
         inp = _check_input(self.path, self.session.get_inputs())
         out0, out1 = _check_outputs(self.path, self.session.get_outputs())
@@ -50,21 +50,6 @@ class YoloSegModel:
         blob = (image.astype(np.float32) / np.float32(255.0)).transpose(2, 0, 1)[None]
         out0, out1 = self.session.run(list(OUTPUTS), {INPUT: np.ascontiguousarray(blob)})
         return out0[0], out1[0]
-
-
-def _session(path):
-    try:
-        import onnxruntime as ort   # imported here: only the onnx method needs it
-    except ImportError:
-        raise InputError("the onnx method needs the onnxruntime package; install it in the "
-                         "plugin's Python environment") from None
-    opts = ort.SessionOptions()
-    opts.intra_op_num_threads = threads.THREADS   # one in a Dask worker: a worker per core
-    opts.log_severity_level = 3
-    try:
-        return ort.InferenceSession(path, opts, providers=["CPUExecutionProvider"])
-    except Exception as exc:  # onnxruntime raises its own exception types
-        raise ModelError(f"model {path} cannot be loaded by onnxruntime ({exc})") from None
 
 
 def _describe(args):
