@@ -31,13 +31,13 @@ class RegisterCorridorAlgorithm(SemregAlgorithm):
             "registered against the ortho window it touches with the full chain and its "
             "verification; then one correction is fitted to the paint windows of all trusted "
             "segments together: a heading error and a shift of the drive at a knot per "
-            "segment, linear in GPS time between knots, continuous at every join. A segment "
+            "segment and one at each join, linear in GPS time between knots. A segment "
             "its verification refused (repeated markings) between trusted neighbours is "
             "registered once more, within 0.3 m of where they place it. Segments "
             "that were refused or disagree with their neighbours have no say in it: they are "
             "bridged from the trusted ones and flagged; where such a segment shows lines near "
-            "trusted ones, its lines still fix the correction across the road, never along "
-            "it. Segments run as Dask tasks (a local "
+            "trusted ones and they agree, its lines still fix the correction across the road, "
+            "never along it. Segments run as Dask tasks (a local "
             "cluster, or an existing one); a rerun into the same folder skips finished "
             "segments. Writes corridor.json, "
             "corridor_shift.tif (the correction per place: bands dx and dy in metres, in the "
@@ -132,7 +132,7 @@ class RegisterCorridorAlgorithm(SemregAlgorithm):
         corridor = read_corridor_json(paths["corridor"])
         flagged = corridor.extra["flagged_segments"]
         for knot in corridor.knots:
-            if knot["bridged"]:
+            if knot["bridged"] and "edge" not in knot:     # once per segment
                 across = (f" (across the road, {knot['windows']} windows of its own)"
                           if knot.get("across_only") else "")
                 feedback.reportError(f"segment {knot['segment']} bridged from its neighbours"

@@ -8,10 +8,20 @@ correction its trusted neighbours give at its centre, and only the part of each 
 information across the track is kept. Along the road the segment still follows its
 neighbours, and it stays flagged; across it, its own lines hold the correction, where the
 neighbours could only carry theirs on (at a drive's end, for as long as the segment).
+
+That holds while the neighbours' correction is within a few centimetres of the truth: where
+it is farther off (an outage ramping across the segment), some windows find their line and
+others lock onto the next one or stay where they were put. Windows that found their lines
+agree on one smooth change across the road, a line in time: on the bench drives within
+0.1–0.4 cm of it (MAD), on the CLI test's sparse drive (200 points/m², 5 cm cells) 1.3 cm;
+split between lines, 2.7 cm (under a correction 3.6 cm off, in an outage ramp) and 6.7 cm
+(5–23 cm off). So a segment's windows are used only when at least MIN_WINDOWS of them agree
+within AGREE, and then only those within KEEP of their line.
 """
 import os
 
 import numpy as np
+from scipy.stats import theilslopes
 
 from ..match.refine import window_pairs
 from ..progress import NO_PROGRESS
@@ -21,6 +31,9 @@ from .guide import GUIDE_REACH, trusted_segments
 
 RASTERS = ("ortho_semantic", "intensity_semantic", "intensity")
 STEP = 0.5      # of the track's parameter, either side of a window: the track's direction
+MIN_WINDOWS = 6     # fewer cannot show that they agree (a lone window was 6–10 cm off)
+AGREE = 0.02        # m: the windows' scatter (MAD) about their line across the road
+KEEP = 0.03         # m: windows farther than this from it are left out
 
 
 def across_windows(results, corridor, track, progress=NO_PROGRESS):
@@ -34,14 +47,33 @@ def across_windows(results, corridor, track, progress=NO_PROGRESS):
     for k, result in enumerate(todo):
         sub = progress.sub(k / len(todo), (k + 1) / len(todo))
         ortho, intensity, coverage = _rasters(result)
-        coefs = corridor.coefficients([result["centre"]])[0]
-        pairs = window_pairs(ortho, intensity, Affine(*map(float, coefs)), coverage=coverage,
-                             progress=sub)
-        if len(pairs.src):
-            info = across(pairs.information, _normals(track, pairs.src))
-            out[result["index"]] = {"src": pairs.src.tolist(), "dst": pairs.dst.tolist(),
+        guide = Affine(*map(float, corridor.coefficients([result["centre"]])[0]))
+        pairs = window_pairs(ortho, intensity, guide, coverage=coverage, progress=sub)
+        t, normals = _along(track, pairs.src)
+        moved = np.einsum("mi,mi->m", pairs.dst - np.column_stack(guide.apply(*pairs.src.T)),
+                          normals)
+        keep = agreeing(moved, t)
+        if len(keep):
+            info = across(pairs.information[keep], normals[keep])
+            out[result["index"]] = {"src": pairs.src[keep].tolist(),
+                                    "dst": pairs.dst[keep].tolist(),
                                     "information": info.tolist()}
     return out
+
+
+def agreeing(moved, t):
+    """Indices of the windows whose shifts across the road (`moved`, at parameter values t)
+    lie within KEEP of one robust line in t, when at least MIN_WINDOWS of them scatter about
+    it by no more than AGREE (MAD); else none."""
+    if len(moved) < MIN_WINDOWS:
+        return np.zeros(0, int)
+    slope = theilslopes(moved, t)[0] if np.ptp(t) > 0 else 0.0
+    residual = moved - slope * t
+    residual -= np.median(residual)
+    if 1.4826 * np.median(np.abs(residual)) > AGREE:
+        return np.zeros(0, int)
+    keep = np.flatnonzero(np.abs(residual) <= KEEP)
+    return keep if len(keep) >= MIN_WINDOWS else np.zeros(0, int)
 
 
 def _rasters(result):
@@ -52,14 +84,15 @@ def _rasters(result):
     return paths if all(os.path.isfile(p) for p in paths) else None
 
 
-def _normals(track, xy):
-    """Unit vectors across the track at the places xy (where the track passes nearest)."""
+def _along(track, xy):
+    """(parameter, unit vector across the track) at the places xy, where the track passes
+    nearest."""
     t, _ = track_parameter(track, xy[:, 0], xy[:, 1])
     ahead = [np.column_stack([np.interp(t + s, track[:, 0], track[:, k]) for k in (1, 2)])
              for s in (STEP, -STEP)]
     u = ahead[0] - ahead[1]
     u /= np.maximum(np.hypot(u[:, 0], u[:, 1]), 1e-9)[:, None]
-    return np.column_stack([-u[:, 1], u[:, 0]])
+    return t, np.column_stack([-u[:, 1], u[:, 0]])
 
 
 def across(information, normals):

@@ -32,7 +32,7 @@ def build_corridor(results, crs, parameter, path, track, accept_doubtful=False,
     good = [i for i, t in enumerate(trust) if t]
     track = np.asarray(track, float)
     at, coefs, knots = _knots(rows, trust, reasons, good, track)
-    flagged = sorted({k["segment"] for k in knots if k["bridged"]})
+    flagged = sorted({k["segment"] for k in knots if k["bridged"] and "edge" not in k})
     return Corridor(at, coefs, crs, parameter, path, knots,
                     extra={"flagged_segments": flagged, "trusted_segments": len(good),
                            "max_jump_m": max_jump, "adjustment": "joint, rigid knots"},
@@ -40,26 +40,37 @@ def build_corridor(results, crs, parameter, path, track, accept_doubtful=False,
 
 
 def _knots(rows, trust, reasons, good, track):
-    """(at, a–f, meta) of the knots: one per segment at its centre, plus one where the first
-    segment in the fit (trusted, or with windows across the road) begins and one where the
-    last ends, so that every window lies between knots (a window past the end knot would be
-    fitted by a correction that holds, and a drift along the drive would pass for a turn).
-    Knots before and after those hold the end knots' a–f."""
+    """(at, a–f, meta) of the knots: one per segment at its centre and one at each join
+    between segments in the fit (trusted, or with windows across the road), plus one where
+    the first of those begins and one where the last ends, so that every window lies between
+    knots (a window past the end knot would be fitted by a correction that holds, and a
+    drift along the drive would pass for a turn). Knots before and after those hold the end
+    knots' a–f. Why joins too: linear between centres alone, even the truth's drift is up to
+    1–1.2 cm off on the bench drives (0.4 cm with the joins)."""
     windows = [_fitted(r, t) for r, t in zip(rows, trust)]
     fit = [i for i, (t, w) in enumerate(zip(trust, windows)) if t or w]
-    first, last = rows[fit[0]], rows[fit[-1]]
-    span = [first["lo"], *(rows[i]["centre"] for i in range(fit[0], fit[-1] + 1)),
-            last["hi"]]
-    solved = adjust(span, _windows(rows, windows, track), track)
+    inner = range(fit[0], fit[-1] + 1)
+    span = [rows[fit[0]]["lo"]]
+    for i in inner:
+        span += [rows[i]["centre"], rows[i]["hi"]]
+    solved = adjust(span, _windows(rows, windows, track), track, per_segment=2)
     centres = np.array([r["centre"] for r in rows])
-    at = np.concatenate([centres, [first["lo"], last["hi"]]])
-    coefs = np.vstack([np.repeat(solved[:1], fit[0], axis=0), solved[1:-1],
+    at = np.concatenate([centres, span[:1], span[-1:], span[2:-1:2]])
+    coefs = np.vstack([np.repeat(solved[:1], fit[0], axis=0), solved[1::2],
                        np.repeat(solved[-1:], len(rows) - 1 - fit[-1], axis=0),
-                       solved[:1], solved[-1:]])
+                       solved[:1], solved[-1:], solved[2:-1:2]])
     meta = [_meta(r, t, why, _gap(r["centre"], centres[good]), w)
             for r, t, why, w in zip(rows, trust, reasons, windows)]
-    meta += [{**meta[fit[0]], "edge": "start"}, {**meta[fit[-1]], "edge": "end"}]
-    return at, coefs, meta
+    ends = [{**meta[fit[0]], "edge": "start"}, {**meta[fit[-1]], "edge": "end"}]
+    return at, coefs, meta + ends + [_join(meta[i], meta[i + 1]) for i in inner[:-1]]
+
+
+def _join(before, after):
+    """The knot where segment `before` ends and `after` begins: trusted when both are."""
+    out = {**before, "edge": "join", "next_segment": after["segment"]}
+    if after["bridged"] and not before["bridged"]:
+        out.update(bridged=True, reason=f"joins segment {after['segment']}: {after['reason']}")
+    return out
 
 
 def _fitted(row, trusted):

@@ -39,12 +39,14 @@ FIRST_SCALE = 0.01
 SCALE_FLOOR = 1e-3           # m: windows never count as better than this
 
 
-def adjust(at, windows, track):
+def adjust(at, windows, track, per_segment=1):
     """(n, 6) a–f of rigid knots at parameter values `at` (sorted), fitted together.
 
     windows: (src, dst, information, t) arrays of the trusted segments' window pairs (target
     and reference points, (m, 2, 2) information, each one's parameter value, within `at`'s
-    range); track: the plan's [[parameter, x, y], ...], which places each knot."""
+    range); track: the plan's [[parameter, x, y], ...], which places each knot;
+    per_segment: knots per segment. The bend priors are for knots a segment apart: knots
+    k times as close bend 1/k² as far for the same curvature."""
     at, track = np.asarray(at, float), np.asarray(track, float)
     src, dst, info, t = windows
     if len(src) < MIN_WINDOWS:
@@ -61,7 +63,8 @@ def adjust(at, windows, track):
     # then each window counts by its misfit against the others' scatter
     weight, scale = np.ones(len(src)), FIRST_SCALE
     whiten = _whitening(info)
-    prior = sparse.vstack([_bend_prior(at), _heading_prior(len(at))]).tocsr()
+    prior = sparse.vstack([_bend_prior(at, 1.0 / per_segment ** 2),
+                           _heading_prior(len(at))]).tocsr()
     for k in range(ROBUST_ROUNDS):
         residual, jac = _linearised(state, pivots, blend, src, dst)
         r = (whiten @ residual.ravel()).reshape(-1, 2)
@@ -124,7 +127,7 @@ def _heading_prior(n):
                               (np.arange(n), 3 * np.arange(n))), shape=(n, 3 * n))
 
 
-def _bend_prior(span):
+def _bend_prior(span, scale=1.0):
     """Sparse rows (one per inner knot and unknown) of the knots' divided second differences,
     times the mean spacing (the plain second difference for even spacing), over their bend."""
     n = len(span)
@@ -134,7 +137,8 @@ def _bend_prior(span):
     mean = (h1 + h2) / 2
     coef = np.column_stack([mean / h1, -mean / h1 - mean / h2, mean / h2])
     rows, cols, vals = [], [], []
-    for unknown, bend in ((0, np.radians(HEADING_BEND)), (1, SHIFT_BEND), (2, SHIFT_BEND)):
+    bends = np.array([np.radians(HEADING_BEND), SHIFT_BEND, SHIFT_BEND]) * scale
+    for unknown, bend in enumerate(bends):
         for k in range(n - 2):
             row = unknown * (n - 2) + k
             rows += [row] * 3

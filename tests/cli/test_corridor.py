@@ -116,7 +116,9 @@ def test_refused_segment_is_bridged_and_flagged(run, drive):
     assert np.hypot(fitted[0][0] - truth[0][0], fitted[1][0] - truth[1][0]) < 0.06
     assert not (folder / "segment_001" / "run" / "transform.json").exists()
     report = (folder / "corridor_report.html").read_text()
-    assert report.count("<svg") == 1 and report.count("<td>yes</td>") == 1
+    # a row per knot: the bridged segment's, and the joins on either side of it
+    assert report.count("<svg") == 1 and report.count("<td>yes</td>") == 3
+    assert [k.get("edge") for k in corridor.knots if k["bridged"]] == ["join", None, "join"]
 
 
 def test_a_guided_second_try_registers_from_the_drives_own_coordinates(run, drive, tmp_path):
@@ -156,39 +158,50 @@ def test_a_guided_second_try_registers_from_the_drives_own_coordinates(run, driv
     assert np.median(np.hypot(*(np.array(found.apply(*src.T)) - dst.T))) < 0.02
 
 
-def test_a_segment_held_back_still_gives_its_lines_across_the_road(run, drive):
-    """Across-the-road windows (core/corridor/across.py) on the run's real rasters: with
-    segment 2 held back as if refused, its paint windows are aligned under the correction
-    segment 0 carries across to it, each fixing only the direction across the track, where
-    they agree with the truth; the bare segment 1 has none."""
+def test_a_segment_held_back_gives_its_lines_across_the_road_when_they_agree(run, drive):
+    """Across-the-road windows (core/corridor/across.py) on the run's real rasters. Segment 0
+    held back as if refused, under a correction 3.6 cm off the truth: its paint windows find
+    their lines and agree; those kept fix only the direction across the track, and there
+    they lie within 3.5 cm of the truth (1.5 cm in the median); the bare segment 1 has none.
+    Segment 2 held back instead, under the correction segment 0 carries over the bare
+    segment 1 into segment 2's outage ramp (5–23 cm off): some windows find their line and
+    some the next, they disagree, and none is used."""
     from semantic_registration.core.corridor.across import across_windows
     from semantic_registration.core.corridor.adjust import build_corridor
+    from semantic_registration.core.corridor.correction import Corridor
     from semantic_registration.core.corridor.plan import Plan
 
     folder, _, _ = run
     plan = Plan.from_dict(json.loads((folder / "corridor_manifest.json").read_text())["plan"])
     results = json.loads((folder / "segments.json").read_text())
-    results[2] = {**results[2], "status": "refused", "verdict": "doubtful"}
-    held = build_corridor(results, "EPSG:3826", plan.parameter, plan.path, plan.track)
-    found = across_windows(results, held, plan.track)
-    assert list(found) == [2]
-    src, dst = np.array(found[2]["src"]), np.array(found[2]["dst"])
-    info = np.array(found[2]["information"])
+    held_back = [{**r, "status": "refused", "verdict": "doubtful"} if r["index"] == 0 else r
+                 for r in results]
+    truth = _corridor(drive["truth"])
+    centres = [r["centre"] for r in results]
+    near = Corridor(centres, truth.coefficients(centres) + [0, 0, 0, 0, 0.03, -0.02],
+                    "EPSG:3826", knots=[{"segment": r["index"], "bridged": r["index"] != 2}
+                                        for r in results], track=plan.track)
+    found = across_windows(held_back, near, plan.track)
+    assert list(found) == [0]
+    src, dst = np.array(found[0]["src"]), np.array(found[0]["dst"])
+    info = np.array(found[0]["information"])
     assert len(src) >= 6
-    t, _ = held.parameter_at(src[:, 0], src[:, 1])
+    t, _ = near.parameter_at(src[:, 0], src[:, 1])
     track = np.array(plan.track)
     ahead = np.column_stack([np.interp(t + 0.5, track[:, 0], track[:, k])
                              - np.interp(t - 0.5, track[:, 0], track[:, k]) for k in (1, 2)])
     along = ahead / np.hypot(*ahead.T)[:, None]
     normal = np.column_stack([-along[:, 1], along[:, 0]])
     assert np.abs(np.einsum("mi,mij,mj->m", along, info, along)).max() < 1e-9
-    truth = np.column_stack(_corridor(drive["truth"]).apply(*src.T, t))
-    off = np.einsum("mi,mi->m", dst - truth, normal)
-    assert np.median(np.abs(off)) < 0.02
-    fitted = build_corridor([{**r, "across_windows": found.get(r["index"])} for r in results],
+    off = np.abs(np.einsum("mi,mi->m", dst - np.column_stack(truth.apply(*src.T, t)), normal))
+    assert off.max() < 0.035 and np.median(off) < 0.015
+    fitted = build_corridor([{**r, "across_windows": found.get(r["index"])} for r in held_back],
                             "EPSG:3826", plan.parameter, plan.path, plan.track)
-    knot = [k for k in fitted.knots if k["segment"] == 2 and "edge" not in k][0]
+    knot = [k for k in fitted.knots if k["segment"] == 0 and "edge" not in k][0]
     assert knot["bridged"] and knot["across_only"] and knot["windows"] == len(src)
+    results[2] = {**results[2], "status": "refused", "verdict": "doubtful"}
+    held = build_corridor(results, "EPSG:3826", plan.parameter, plan.path, plan.track)
+    assert across_windows(results, held, plan.track) == {}
 
 
 def test_rerun_skips_finished_segments(run, qgis_process, drive):

@@ -6,7 +6,7 @@ import laspy
 import numpy as np
 import pytest
 
-from semantic_registration.core.corridor.across import across
+from semantic_registration.core.corridor.across import across, agreeing
 from semantic_registration.core.corridor.adjust import build_corridor
 from semantic_registration.core.corridor.correction import (Corridor, read_corridor_json,
                                                              write_corridor_json)
@@ -228,6 +228,19 @@ def test_windows_across_the_road_hold_a_bridged_segment_across_it_only():
     assert without.apply(x, y, [19.0])[1][0] - y[0] == pytest.approx(-0.3, abs=1e-6)
 
 
+def test_windows_across_the_road_count_only_when_they_agree():
+    rng = np.random.default_rng(2)
+    t = np.linspace(40.0, 44.0, 20)
+    ramp = 0.02 + 0.01 * (t - 40.0) + rng.normal(0, 0.002, 20)       # found their lines
+    assert list(agreeing(ramp, t)) == list(range(20))
+    stray = ramp.copy()
+    stray[[3, 11]] += 0.12                                           # two on the next line
+    assert list(agreeing(stray, t)) == [i for i in range(20) if i not in (3, 11)]
+    split = np.where(np.arange(20) % 2, ramp, ramp + 0.1)            # half of them there
+    assert len(agreeing(split, t)) == 0
+    assert len(agreeing(ramp[:5], t[:5])) == 0                        # too few to tell
+
+
 def test_information_across_the_track_keeps_only_that_direction():
     normals = np.array([[0.0, 1.0], [-0.6, 0.8]])
     info = np.array([np.eye(2) / 2, [[0.36, 0.48], [0.48, 0.64]]])
@@ -277,6 +290,44 @@ def test_the_joint_fit_keeps_a_drifting_heading_rigid_beside_the_track():
     err = {name: np.hypot(*(np.array(c.apply(x, y, t)) - (tx, ty))).max()
            for name, c in (("joint", joint), ("separate", separate))}
     assert err["joint"] < 0.03 and err["separate"] > 2.5 * err["joint"]
+
+
+def test_knots_at_the_joins_follow_a_drift_that_waves_within_segments():
+    """A shift that waves with a period of three segments, windows exact to 2 mm along the
+    whole drive: the fitted correction, with knots at the segments' centres and joins, stays
+    within 8 mm of it on the track, where the truth itself drawn linear between the centres
+    alone is off by more than 2 cm. Each join knot is marked, trusted between trusted
+    segments, and the report has its row."""
+    rng = np.random.default_rng(5)
+    track = [[t, X0 + 10.0 * t, Y0 + 30.0] for t in np.arange(0.0, 32.5, 0.5)]
+
+    def shift(t):
+        return 0.05 * np.sin(2 * np.pi * t / 12.0), 0.03 * np.cos(2 * np.pi * t / 12.0)
+
+    results = []
+    for i in range(8):
+        t = rng.uniform(4.0 * i, 4.0 * i + 4, 120)
+        src = np.column_stack([X0 + 10.0 * t, Y0 + 30.0 + rng.uniform(-4, 4, 120)])
+        dst = src + np.column_stack(shift(t)) + rng.normal(0, 0.002, (120, 2))
+        result = _result(i, 4.0 * i + 2, Affine())
+        result["windows"] = {"src": src.tolist(), "dst": dst.tolist(),
+                             "information": np.broadcast_to(np.eye(2) / 2, (120, 2, 2)).tolist()}
+        results.append(result)
+    corridor = build_corridor(results, "EPSG:3826", "gps_time", None, track)
+    joins = [k for k in corridor.knots if k.get("edge") == "join"]
+    assert [k["segment"] for k in joins] == list(range(7))
+    assert [k["next_segment"] for k in joins] == list(range(1, 8))
+    assert not any(k["bridged"] for k in joins) and corridor.extra["flagged_segments"] == []
+    t = np.linspace(0.0, 32.0, 400)
+    x, y = X0 + 10.0 * t, np.full(400, Y0 + 30.0)
+    sx, sy = shift(t)
+    gx, gy = corridor.apply(x, y, t)
+    assert np.hypot(gx - x - sx, gy - y - sy).max() < 0.008
+    centres = [4.0 * i + 2 for i in range(8)]
+    coarse = Corridor(centres, [_coefs(Affine.similarity(1.0, 0.0, *shift(c))) for c in centres],
+                      "EPSG:3826")
+    cx, cy = coarse.apply(x, y, t)
+    assert np.hypot(cx - x - sx, cy - y - sy).max() > 0.02
 
 
 def test_paint_beside_the_track_only_keeps_the_heading_small():
