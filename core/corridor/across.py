@@ -26,7 +26,7 @@ from scipy.stats import theilslopes
 from ..match.refine import window_pairs
 from ..progress import NO_PROGRESS
 from ..transform import Affine
-from .correction import track_parameter
+from .correction import track_parameter, track_points
 from .guide import GUIDE_REACH, trusted_segments
 
 RASTERS = ("ortho_semantic", "intensity_semantic", "intensity")
@@ -41,12 +41,13 @@ def across_windows(results, corridor, track, progress=NO_PROGRESS):
     `corridor` does not trust that have a trusted one within GUIDE_REACH (its correction is
     then within the windows' reach) and a first try that got as far as its semantic rasters."""
     trusted, track = trusted_segments(corridor), np.asarray(track, float)
-    todo = [r for r in results if r["index"] not in trusted and r.get("centre") is not None
-            and _rasters(r) and any(abs(r["index"] - j) <= GUIDE_REACH for j in trusted)]
+    todo = [(r, _rasters(r)) for r in results if r["index"] not in trusted
+            and r.get("centre") is not None
+            and any(abs(r["index"] - j) <= GUIDE_REACH for j in trusted)]
+    todo = [(r, paths) for r, paths in todo if paths]
     out = {}
-    for k, result in enumerate(todo):
+    for k, (result, (ortho, intensity, coverage)) in enumerate(todo):
         sub = progress.sub(k / len(todo), (k + 1) / len(todo))
-        ortho, intensity, coverage = _rasters(result)
         guide = Affine(*map(float, corridor.coefficients([result["centre"]])[0]))
         pairs = window_pairs(ortho, intensity, guide, coverage=coverage, progress=sub)
         t, normals = _along(track, pairs.src)
@@ -88,9 +89,7 @@ def _along(track, xy):
     """(parameter, unit vector across the track) at the places xy, where the track passes
     nearest."""
     t, _ = track_parameter(track, xy[:, 0], xy[:, 1])
-    ahead = [np.column_stack([np.interp(t + s, track[:, 0], track[:, k]) for k in (1, 2)])
-             for s in (STEP, -STEP)]
-    u = ahead[0] - ahead[1]
+    u = track_points(track, t + STEP) - track_points(track, t - STEP)
     u /= np.maximum(np.hypot(u[:, 0], u[:, 1]), 1e-9)[:, None]
     return t, np.column_stack([-u[:, 1], u[:, 0]])
 

@@ -94,6 +94,12 @@ def track_parameter(track, x, y):
     return best_t, np.sqrt(best_d2)
 
 
+def track_points(track, at):
+    """(n, 2) places of the track [[parameter, x, y], ...] at parameter values `at`, linear
+    between its points."""
+    return np.column_stack([np.interp(at, track[:, 0], track[:, k]) for k in (1, 2)])
+
+
 def distance_along(path, x, y):
     """Distance of points projected on the line path[0] → path[1], from path[0]."""
     (x0, y0), (x1, y1) = path

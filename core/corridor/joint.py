@@ -22,6 +22,7 @@ from scipy.sparse.linalg import spsolve
 
 from ..errors import RefusedError
 from ..estimate import ROBUST_ROUNDS, huber_weights
+from .correction import track_points
 
 # how far a knot may leave the line through its two neighbours (knots a segment apart): the
 # drift's waves and outage ramps bend the shift by up to a few centimetres per 40 m, the
@@ -52,12 +53,12 @@ def adjust(at, windows, track, per_segment=1):
     if len(src) < MIN_WINDOWS:
         raise RefusedError(f"the trusted segments hold {len(src)} paint windows between them "
                            f"(at least {MIN_WINDOWS} are needed to fit the correction)")
-    centres = _track_points(track, at)
+    centres = track_points(track, at)
     blend = _Blend(at, t)
     # each window turns about the vehicle's place at its own time, as the heading error does
     # (about the knots' places, the heading would also bend the shift between knots: the fit
     # took a shift's curvature for heading, 0.04° off on windows made exact from the truth)
-    pivots = _track_points(track, np.clip(t, at[0], at[-1]))
+    pivots = track_points(track, np.clip(t, at[0], at[-1]))
     state = np.zeros((len(at), 3))              # heading (radians), shift x, shift y
     # the first round is plain least squares with windows taken as good to a centimetre;
     # then each window counts by its misfit against the others' scatter
@@ -85,10 +86,6 @@ class _Blend:
     def pairs(self):
         """(knot index, weight) of both ends."""
         return [(self.i, 1.0 - self.w), (self.i + 1, self.w)]
-
-
-def _track_points(track, at):
-    return np.column_stack([np.interp(at, track[:, 0], track[:, k]) for k in (1, 2)])
 
 
 def _linearised(state, pivots, blend, src, dst):
